@@ -1,0 +1,123 @@
+/*
+ * lol — the Lieb-Robinson locality loss for diffusion world models. C ABI.
+ *
+ * This header is the whole C interface. It is valid C99 and C++; every function is
+ * extern "C", never throws, never prints, and returns an int status (LOL_OK = 0).
+ * On failure lol_last_error() holds a message naming the argument and its value, and
+ * no output buffer has been written.
+ *
+ * Tensors are float32, contiguous, shape (B, C, H, W) = (batch, channels, height, width):
+ *   layout LOL_LAYOUT_NCHW: element (b, c, i, j) is at ((b*C + c)*H + i)*W + j
+ *   layout LOL_LAYOUT_NHWC: element (b, c, i, j) is at ((b*H + i)*W + j)*C + c
+ * The static mask is (H, W), row-major: M[i*W + j], values in [0, 1], shared by every sample
+ * and channel. Per-sample arrays (radius, sigma, emerge, vanish) have B entries.
+ *
+ * Output buffers must not overlap the inputs or each other (checked: LOL_ERR_INVALID_ARGUMENT).
+ * A call keeps no pointer after it returns. Concurrent calls on different output buffers are
+ * safe; inputs may be shared between concurrent calls.
+ */
+#ifndef LOL_LOL_H
+#define LOL_LOL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "lol/export.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Status codes. The values are pinned and never change meaning. */
+#define LOL_OK 0
+#define LOL_ERR_INVALID_ARGUMENT 1 /* a null pointer, an option or a value out of its range */
+#define LOL_ERR_SHAPE 2            /* a size that is not positive, or sizes whose product overflows */
+#define LOL_ERR_NONFINITE 3        /* NaN or Inf in an input while check_finite = 1 */
+#define LOL_ERR_OUT_OF_MEMORY 4    /* the workspace could not be allocated */
+#define LOL_ERR_INTERNAL 5         /* a bug in lol: please report it with the message */
+
+#define LOL_LAYOUT_NCHW 0
+#define LOL_LAYOUT_NHWC 1
+
+#define LOL_GRADIENT_SOBEL 0
+#define LOL_GRADIENT_CENTRAL 1
+
+#define LOL_REDUCTION_MEAN 0
+#define LOL_REDUCTION_SUM 1
+
+/* A short English name of a status ("ok", "invalid argument", ...); "unknown status" otherwise. */
+LOL_API const char* lol_status_string(int status);
+
+/* The message of this thread's last failed call ("" if none failed yet). Valid until the
+ * next lol call on this thread. */
+LOL_API const char* lol_last_error(void);
+
+/* "MAJOR.MINOR.PATCH" of the library that is linked. */
+LOL_API const char* lol_version_string(void);
+
+/* The instruction set chosen at run time: "scalar", "sse2", "avx2" or "avx512". The best the
+ * CPU and OS support, or the one the environment variable LOL_SIMD=scalar|sse2|avx2|avx512
+ * asks for, capped at what the CPU supports. Read once, on the first call into lol. */
+LOL_API const char* lol_simd_target(void);
+
+typedef struct lol_shape {
+  int64_t batch, channels, height, width; /* each > 0 */
+  int32_t layout;                         /* LOL_LAYOUT_NCHW or LOL_LAYOUT_NHWC */
+} lol_shape;
+
+typedef struct lol_options {
+  uint32_t struct_size;      /* sizeof(lol_options); lets the struct grow without breaking callers */
+  float value_lo, value_hi;  /* the frames' value range, lo < hi, both finite: -1, 1 */
+  int32_t gradient_operator; /* LOL_GRADIENT_SOBEL = 0 (default), LOL_GRADIENT_CENTRAL = 1 */
+  float edge_threshold;      /* dead zone t in [0, 1): 0.05 */
+  float cone_sharpness;      /* kappa in (0, 1]: 1.0 (the paper's formula) */
+  float sigma_gate;          /* > 0, finite: 1.0; w_b = max(0, 1 - sigma_b / sigma_gate) */
+  float lambda;              /* >= 0, finite: 0.01 */
+  int32_t reduction;         /* LOL_REDUCTION_MEAN = 0 (default), LOL_REDUCTION_SUM = 1 */
+  int32_t num_threads;       /* >= 0; 0 = all cores (default), 1 = calling thread only */
+  int32_t check_finite;      /* 1 = reject NaN/Inf inputs with LOL_ERR_NONFINITE (default), 0 = skip */
+} lol_options;
+
+/* Fills *options with the defaults above. A NULL options pointer passed to any function below
+ * means these defaults. */
+LOL_API void lol_options_default(lol_options* options);
+
+/* Boundary map E(x) in [0, 1]: edges has the shape and layout of x. */
+LOL_API int lol_edges(const lol_options* options, const lol_shape* shape, const float* x,
+                      float* edges);
+
+/* Vector-Jacobian product of E: grad_x = (dE/dx)^T grad_edges; all three like x. */
+LOL_API int lol_edges_backward(const lol_options* options, const lol_shape* shape, const float* x,
+                               const float* grad_edges, float* grad_x);
+
+/* Grey-scale dilation of every (H, W) plane of a with the square window of side 2*radius + 1,
+ * clipped at the border; radius >= 0. out has the shape and layout of a. Uses all cores; a is
+ * not checked for NaN/Inf. */
+LOL_API int lol_dilate(const lol_shape* shape, const float* a, int32_t radius, float* out);
+
+/* Vector-Jacobian product of the dilation: grad_a = (dDilate/da)^T grad_out, every window's
+ * gradient routed to its arg-max, ties to the smallest (row, column). All like a. */
+LOL_API int lol_dilate_backward(const lol_shape* shape, const float* a, int32_t radius,
+                                const float* grad_out, float* grad_a);
+
+/* The locality loss and its gradient, in one call:
+ *   emerge_b = N * sum_p E(pred)[p] * M[p] * (1 - P(Dilate_r(E(prev)))[p])
+ *   vanish_b = N * sum_p E(prev)[p] * M[p] * (1 - P(Dilate_r(E(pred)))[p])
+ *   L = lambda / B * sum_b w_b * (emerge_b + vanish_b),  w_b = max(0, 1 - sigma_b / sigma_gate)
+ * with r = radius[b], P(v) = min(1, v / kappa), N = 1/(C*H*W) (mean) or 1 (sum).
+ * emerge and vanish, when given, receive the unweighted emerge_b and vanish_b (no lambda, w_b,
+ * or 1/B). grad_pred, when given, receives dL/dpred (like pred); NULL computes the value alone. */
+LOL_API int lol_loss(const lol_options* options, const lol_shape* shape, const float* pred,
+                     const float* prev, const float* mask, /* H*W, or NULL for all ones */
+                     const int32_t* radius,                /* batch entries, each >= 0 */
+                     const float* sigma,                   /* batch entries >= 0, or NULL: w = 1 */
+                     float* loss,                          /* out: L */
+                     float* emerge,                        /* out: batch entries, or NULL */
+                     float* vanish,                        /* out: batch entries, or NULL */
+                     float* grad_pred);                    /* out: like pred, or NULL */
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* LOL_LOL_H */

@@ -1,0 +1,32 @@
+// The implementations behind the C++ API (lol/*.hpp) and the C ABI (bindings/c): each takes the
+// name of the entry point that called it, for its error messages, and throws lol::Error.
+#pragma once
+
+#include <cstdint>
+
+#include "kernels/kernel_table.hpp"
+#include "lol/loss.hpp"
+#include "lol/types.hpp"
+
+namespace lol::detail {
+
+kernels::EdgeParams edge_params(const Options& options) noexcept;
+
+void edges(const char* api, const Options& options, const Shape& shape, const float* x,
+           float* edges);
+void edges_backward(const char* api, const Options& options, const Shape& shape, const float* x,
+                    const float* grad_edges, float* grad_x);
+void dilate(const char* api, const Shape& shape, const float* a, int32_t radius, float* out,
+            int32_t num_threads);
+void dilate_backward(const char* api, const Shape& shape, const float* a, int32_t radius,
+                     const float* grad_out, float* grad_a, int32_t num_threads);
+// loss_slot: where the caller will store L (checked for overlap with the other buffers), or null.
+float loss(const char* api, const Options& options, const Shape& shape, const LossInputs& inputs,
+           const LossOutputs& outputs, const float* loss_slot = nullptr);
+
+// grad[arg-max of window q] += seed[q] for every q of an (H, W) plane, q in row-major order,
+// with the arg-max recorded by KernelTable::dilate. Zero seeds are skipped.
+void route_to_argmax(const float* seed, const float* argcol, const float* argrow, int64_t height,
+                     int64_t width, float* grad) noexcept;
+
+}  // namespace lol::detail

@@ -1,0 +1,44 @@
+// Argument checks shared by every entry point. Each throws lol::Error whose message starts with
+// the calling API's name and names the argument and its value. All run before any output is
+// written.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <initializer_list>
+#include <string>
+
+#include "lol/error.hpp"
+#include "lol/types.hpp"
+
+namespace lol::detail {
+
+[[noreturn]] void fail(Status status, const char* api, const std::string& message);
+
+// "0.5", "nan", "-inf": a float as a message shows it.
+std::string show(double value);
+
+// Checks every size and the layout; returns B*C*H*W. Sizes must be > 0, H and W < 2^31, and the
+// tensor's byte size must fit in a ptrdiff_t (Status::shape otherwise).
+int64_t check_shape(const char* api, const Shape& shape);
+
+// Checks every option's range (Status::invalid_argument).
+void check_options(const char* api, const Options& options);
+
+void check_not_null(const char* api, const void* pointer, const char* name);
+void check_radius(const char* api, int64_t radius, const char* name);
+
+// Status::nonfinite naming the first NaN/Inf element, its index and value.
+void check_finite(const char* api, const float* data, int64_t count, const char* name);
+
+// A buffer an entry point reads or writes; null buffers are skipped.
+struct Buffer {
+  const void* data;
+  int64_t bytes;
+  const char* name;
+};
+// No output may overlap an input or another output (Status::invalid_argument).
+void check_no_overlap(const char* api, std::initializer_list<Buffer> outputs,
+                      std::initializer_list<Buffer> inputs);
+
+}  // namespace lol::detail

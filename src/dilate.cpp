@@ -1,0 +1,124 @@
+// The grey-scale dilation and its vector-Jacobian product (lol/dilate.hpp). The kernels are in
+// src/kernels/dilate_kernels.inl.
+#include "lol/dilate.hpp"
+
+#include "api.hpp"
+#include "check.hpp"
+#include "dispatch.hpp"
+#include "parallel.hpp"
+#include "planes.hpp"
+#include "workspace.hpp"
+
+namespace lol {
+namespace kernels {
+
+int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
+  const int64_t vertical = radius < height - 1 ? radius : height - 1;
+  // Row maxima, the row buffers, and van Herk's four column planes when the column pass uses it.
+  return height * width + 6 * width + 2 * kDirectMaxRadius +
+         (vertical > kDirectMaxRadius ? 4 * height * width : 0);
+}
+
+}  // namespace kernels
+
+namespace detail {
+
+void route_to_argmax(const float* seed, const float* argcol, const float* argrow, int64_t height,
+                     int64_t width, float* grad) noexcept {
+  for (int64_t i = 0; i < height; ++i) {
+    for (int64_t j = 0; j < width; ++j) {
+      const float s = seed[i * width + j];
+      if (s == 0.0f) continue;
+      const int64_t row = kernels::index_at(argrow, i * width + j);
+      const int64_t col = kernels::index_at(argcol, row * width + j);
+      grad[row * width + col] += s;
+    }
+  }
+}
+
+namespace {
+void check_dilate_args(const char* api, const Shape& shape, int32_t radius, int32_t num_threads) {
+  check_shape(api, shape);
+  check_radius(api, radius, "radius");
+  if (num_threads < 0) {
+    fail(Status::invalid_argument, api,
+         "num_threads = " + std::to_string(num_threads) + ", must be >= 0 (0 = all cores)");
+  }
+}
+}  // namespace
+
+void dilate(const char* api, const Shape& shape, const float* a, int32_t radius, float* out,
+            int32_t num_threads) {
+  check_dilate_args(api, shape, radius, num_threads);
+  const int64_t count = shape.batch * shape.channels * shape.height * shape.width;
+  check_not_null(api, a, "a");
+  check_not_null(api, out, "out");
+  const int64_t bytes = count * static_cast<int64_t>(sizeof(float));
+  check_no_overlap(api, {{out, bytes, "out"}}, {{a, bytes, "a"}});
+
+  const Planes planes(shape);
+  const int64_t h = shape.height, w = shape.width, n = h * w;
+  const int64_t items = shape.batch * shape.channels;
+  const bool copies = !planes.contiguous();
+  const int workers = worker_count(num_threads, items);
+  const Workspace ws(api, workers, {copies ? 2 * n : 0, kernels::dilate_scratch(h, w, radius)});
+  const auto& k = kernels();
+  parallel_for(items, workers, [&](int64_t item, int worker) {
+    float* copy = ws.get(worker);
+    float* scratch = copy + (copies ? 2 * n : 0);
+    const float* plane = planes.read(a, item, copy);
+    float* result = planes.target(out, item, copy + n);
+    k.dilate(plane, h, w, radius, result, nullptr, nullptr, scratch);
+    planes.write(result, out, item);
+  });
+}
+
+void dilate_backward(const char* api, const Shape& shape, const float* a, int32_t radius,
+                     const float* grad_out, float* grad_a, int32_t num_threads) {
+  check_dilate_args(api, shape, radius, num_threads);
+  const int64_t count = shape.batch * shape.channels * shape.height * shape.width;
+  check_not_null(api, a, "a");
+  check_not_null(api, grad_out, "grad_out");
+  check_not_null(api, grad_a, "grad_a");
+  const int64_t bytes = count * static_cast<int64_t>(sizeof(float));
+  check_no_overlap(api, {{grad_a, bytes, "grad_a"}},
+                   {{a, bytes, "a"}, {grad_out, bytes, "grad_out"}});
+
+  const Planes planes(shape);
+  const int64_t h = shape.height, w = shape.width, n = h * w;
+  const int64_t items = shape.batch * shape.channels;
+  const bool copies = !planes.contiguous();
+  const int workers = worker_count(num_threads, items);
+  // dilated values, argcol, argrow; in NHWC three copied planes.
+  const Workspace ws(api, workers,
+                     {3 * n, copies ? 3 * n : 0, kernels::dilate_scratch(h, w, radius)});
+  const auto& k = kernels();
+  parallel_for(items, workers, [&](int64_t item, int worker) {
+    float* values = ws.get(worker);
+    float* argcol = values + n;
+    float* argrow = argcol + n;
+    float* copy = argrow + n;
+    float* scratch = copy + (copies ? 3 * n : 0);
+    const float* plane = planes.read(a, item, copy);
+    const float* seed = planes.read(grad_out, item, copy + n);
+    k.dilate(plane, h, w, radius, values, argcol, argrow, scratch);
+    float* result = planes.target(grad_a, item, copy + 2 * n);
+    for (int64_t p = 0; p < n; ++p) result[p] = 0.0f;
+    route_to_argmax(seed, argcol, argrow, h, w, result);
+    planes.write(result, grad_a, item);
+  });
+}
+
+}  // namespace detail
+
+void dilate(const Shape& shape, const float* a, int32_t radius, float* out, int32_t num_threads) {
+  detail::dilate("lol::dilate", shape, a, radius, out, num_threads);
+}
+
+void dilate_backward(const Shape& shape, const float* a, int32_t radius, const float* grad_out,
+                     float* grad_a, int32_t num_threads) {
+  detail::dilate_backward("lol::dilate_backward", shape, a, radius, grad_out, grad_a,
+                          num_threads);
+}
+
+}  // namespace lol

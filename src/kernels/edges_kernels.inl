@@ -1,0 +1,129 @@
+// Kernels of the boundary extractor E(x) (lol/edges.hpp): forward and vector-Jacobian product.
+// Included by target_impl.inl inside a per-target namespace.
+//
+// Sobel is done separably, one row at a time, on replicate-padded rows of width W + 2:
+//   s[j] = x[i-1][j] + 2 x[i][j] + x[i+1][j]   (vertical smoothing; central: s = x[i])
+//   d[j] = x[i+1][j] - x[i-1][j]               (vertical difference)
+//   gx = s[j+1] - s[j-1]         gy = d[j-1] + 2 d[j] + d[j+1]    (central: both halved, gy = d/2)
+// with row and column indices clamped to the plane (replicate padding).
+
+inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t w, float* e,
+                        float* gxq, float* gyq, float* scratch) noexcept {
+  float* s = scratch;      // s[1 + j]; s[0], s[w + 1] replicate the ends
+  float* d = s + (w + 2);  // d[1 + j]
+  const bool central = p.central;
+  for (int64_t i = 0; i < h; ++i) {
+    const float* up = x + max_i64(i - 1, 0) * w;
+    const float* mid = x + i * w;
+    const float* dn = x + min_i64(i + 1, h - 1) * w;
+    for_each_lane(w, [&](auto ops, int64_t j) {
+      using O = decltype(ops);
+      const auto u = O::load(up + j), m = O::load(mid + j), n = O::load(dn + j);
+      O::store(s + 1 + j, central ? m : (u + n) + (m + m));
+      O::store(d + 1 + j, n - u);
+    });
+    s[0] = s[1];
+    s[w + 1] = s[w];
+    d[0] = d[1];
+    d[w + 1] = d[w];
+
+    float* e_row = e + i * w;
+    float* gxq_row = gxq ? gxq + i * w : nullptr;
+    float* gyq_row = gyq ? gyq + i * w : nullptr;
+    for_each_lane(w, [&](auto ops, int64_t j) {
+      using O = decltype(ops);
+      const auto s_left = O::load(s + j), s_right = O::load(s + j + 2);
+      const auto d_left = O::load(d + j), d_mid = O::load(d + j + 1), d_right = O::load(d + j + 2);
+      const auto half = O::set(0.5f);
+      const auto gx = central ? (s_right - s_left) * half : s_right - s_left;
+      const auto gy = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
+      const auto norm = O::sqrt(gx * gx + gy * gy);
+      const auto u = norm * O::set(p.inv_full);
+      const auto t = O::set(p.threshold);
+      const auto ramp = (u - t) * O::set(p.inv_ramp);
+      O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
+      if (gxq_row) {
+        // On the ramp norm > 0 (u > t >= 0); off it the division's value is discarded.
+        const auto on_ramp = O::both(u > t, u < O::set(1.0f));
+        const auto q = O::select(on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm, O::set(1.0f)),
+                                 O::set(0.0f));
+        O::store(gxq_row + j, gx * q);
+        O::store(gyq_row + j, gy * q);
+      }
+    });
+  }
+}
+
+// grad = scale * (dE/dx)^T g. Pass 1 takes each row through the adjoint of the horizontal
+// operators (into as_: dL/ds, bd: dL/dd); pass 2 through the adjoint of the vertical ones.
+// The adjoint of replicate padding folds what lands on a padded index back onto the border.
+inline void edges_backward_plane(const EdgeParams& p, const float* g, const float* gxq,
+                                 const float* gyq, int64_t h, int64_t w, float scale, float* grad,
+                                 float* scratch) noexcept {
+  float* as_ = scratch;     // h * w: dL/ds
+  float* bd = as_ + h * w;  // h * w: dL/dd
+  float* a = bd + h * w;    // w + 2: a[1 + j] = g * gxq, zero at both ends
+  float* b = a + (w + 2);   // w + 2: b[1 + j] = g * gyq
+  float* zero = b + (w + 2);  // w + 2 zeros: the rows outside the plane
+  for (int64_t j = 0; j < w + 2; ++j) zero[j] = 0.0f;
+  a[0] = a[w + 1] = b[0] = b[w + 1] = 0.0f;
+  const bool central = p.central;
+
+  for (int64_t i = 0; i < h; ++i) {
+    const float* g_row = g + i * w;
+    const float* gxq_row = gxq + i * w;
+    const float* gyq_row = gyq + i * w;
+    for_each_lane(w, [&](auto ops, int64_t j) {
+      using O = decltype(ops);
+      const auto gv = O::load(g_row + j);
+      O::store(a + 1 + j, gv * O::load(gxq_row + j));
+      O::store(b + 1 + j, gv * O::load(gyq_row + j));
+    });
+    float* as_row = as_ + i * w;
+    float* bd_row = bd + i * w;
+    // gx[j] = s[j+1] - s[j-1]  =>  dL/ds[k] = a[k-1] - a[k+1];  gy[j] = d[j-1] + 2d[j] + d[j+1].
+    for_each_lane(w, [&](auto ops, int64_t j) {
+      using O = decltype(ops);
+      const auto a_left = O::load(a + j), a_right = O::load(a + j + 2);
+      const auto b_left = O::load(b + j), b_mid = O::load(b + j + 1), b_right = O::load(b + j + 2);
+      const auto half = O::set(0.5f);
+      O::store(as_row + j, central ? (a_left - a_right) * half : a_left - a_right);
+      O::store(bd_row + j, central ? b_mid * half : (b_left + b_right) + (b_mid + b_mid));
+    });
+    // Padded columns -1 and w fold onto columns 0 and w - 1.
+    const float a_first = a[1], a_last = a[w], b_first = b[1], b_last = b[w];
+    if (central) {
+      as_row[0] = as_row[0] + (0.0f - a_first) * 0.5f;
+      as_row[w - 1] = as_row[w - 1] + a_last * 0.5f;
+    } else {
+      as_row[0] = as_row[0] + (0.0f - a_first);
+      as_row[w - 1] = as_row[w - 1] + a_last;
+      bd_row[0] = bd_row[0] + b_first;
+      bd_row[w - 1] = bd_row[w - 1] + b_last;
+    }
+  }
+
+  // s[i] = x[i-1] + 2x[i] + x[i+1] (central: x[i]), d[i] = x[i+1] - x[i-1]  =>
+  // dL/dx[k] = dL/ds[k-1] + 2 dL/ds[k] + dL/ds[k+1] + dL/dd[k-1] - dL/dd[k+1], then the padded
+  // rows -1 and h fold onto rows 0 and h - 1: row -1 carries dL/ds[0] - dL/dd[0] (central:
+  // -dL/dd[0]), row h carries dL/ds[h-1] + dL/dd[h-1] (central: dL/dd[h-1]).
+  for (int64_t i = 0; i < h; ++i) {
+    const float* as_up = i > 0 ? as_ + (i - 1) * w : zero;
+    const float* as_mid = as_ + i * w;
+    const float* as_dn = i + 1 < h ? as_ + (i + 1) * w : zero;
+    const float* bd_up = i > 0 ? bd + (i - 1) * w : zero;
+    const float* bd_mid = bd + i * w;
+    const float* bd_dn = i + 1 < h ? bd + (i + 1) * w : zero;
+    const bool first = i == 0, last = i + 1 == h;
+    float* out = grad + i * w;
+    for_each_lane(w, [&](auto ops, int64_t j) {
+      using O = decltype(ops);
+      const auto su = O::load(as_up + j), sm = O::load(as_mid + j), sd = O::load(as_dn + j);
+      const auto du = O::load(bd_up + j), dm = O::load(bd_mid + j), dd = O::load(bd_dn + j);
+      auto total = central ? sm + (du - dd) : ((su + sd) + (sm + sm)) + (du - dd);
+      if (first) total = total + (central ? O::set(0.0f) - dm : sm - dm);
+      if (last) total = total + (central ? dm : sm + dm);
+      O::store(out + j, total * O::set(scale));
+    });
+  }
+}

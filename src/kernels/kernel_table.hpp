@@ -1,0 +1,78 @@
+// The plane-level kernels of one SIMD target, as a table of function pointers. One table per
+// target is built in src/kernels/target_*.cpp (each compiled with that target's flags); the
+// dispatcher (src/dispatch.cpp) picks one at run time. Kernels are noexcept and never allocate:
+// the caller passes every buffer. Every plane is (H, W), row-major, contiguous.
+#pragma once
+
+#include <cstdint>
+
+namespace lol::kernels {
+
+// Derived once from lol::Options for the boundary extractor.
+struct EdgeParams {
+  bool central = false;       // central differences instead of Sobel
+  float threshold = 0.05f;    // t
+  float inv_ramp = 1.0f;      // 1 / (1 - t)
+  float inv_full = 0.125f;    // 1 / g_full
+  float ramp_scale = 0.125f;  // inv_ramp * inv_full: dE/dn on the ramp, n = sqrt(gx^2 + gy^2)
+};
+
+// Radii up to this use the direct window scan; larger ones van Herk / Gil-Werman (3 compares per
+// pixel and pass, whatever r).
+inline constexpr int64_t kDirectMaxRadius = 3;
+
+// Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
+inline int64_t edges_scratch(int64_t width) { return 2 * (width + 2); }
+inline int64_t edges_backward_scratch(int64_t height, int64_t width) {
+  return 2 * height * width + 3 * (width + 2);
+}
+int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius);
+
+// Partial sums of one plane of the loss, before N, w_b, lambda.
+struct LossSums {
+  double emerge = 0.0;
+  double vanish = 0.0;
+};
+
+struct KernelTable {
+  const char* name;
+
+  // E(x) into e. When gxq is not null, also gxq = gx * q and gyq = gy * q with q = dE/dn / n on
+  // the ramp (t < u < 1) and 0 elsewhere: what the backward pass needs.
+  void (*edges)(const EdgeParams& p, const float* x, int64_t height, int64_t width, float* e,
+                float* gxq, float* gyq, float* scratch) noexcept;
+
+  // grad = scale * (dE/dx)^T g, from the gxq, gyq of edges().
+  void (*edges_backward)(const EdgeParams& p, const float* g, const float* gxq, const float* gyq,
+                         int64_t height, int64_t width, float scale, float* grad,
+                         float* scratch) noexcept;
+
+  // out = Dilate_r(a). When argcol is not null (then argrow too): argcol[i*W + j] is the column of
+  // the row-window maximum of row i around j, argrow[i*W + j] the row of out[i, j]'s arg-max; the
+  // arg-max of out[i, j] is (argrow[i*W+j], argcol[argrow[i*W+j]*W + j]). Indices are int32 bit
+  // patterns stored in float slots (read them with index_at()).
+  void (*dilate)(const float* a, int64_t height, int64_t width, int64_t radius, float* out,
+                 float* argcol, float* argrow, float* scratch) noexcept;
+
+  // The loss terms of one plane. Returns sum E_pred * M * (1 - P(d_prev)) and
+  // sum E_prev * M * (1 - P(d_pred)). When g is not null: g = M * (1 - P(d_prev)) (dL/dE_pred of
+  // the emerge term) and d_pred is overwritten with -E_prev * M * P'(d_pred) (dL/dDilate(E_pred)
+  // of the vanish term). mask may be null (all ones).
+  LossSums (*loss_terms)(const float* e_pred, const float* e_prev, const float* d_prev,
+                         float* d_pred, const float* mask, int64_t count, float inv_kappa,
+                         float* g) noexcept;
+};
+
+const KernelTable& scalar_table() noexcept;
+const KernelTable& sse2_table() noexcept;
+const KernelTable& avx2_table() noexcept;
+const KernelTable& avx512_table() noexcept;
+
+// Reads an index stored by dilate().
+inline int32_t index_at(const float* slots, int64_t k) noexcept {
+  int32_t value;
+  __builtin_memcpy(&value, slots + k, sizeof value);
+  return value;
+}
+
+}  // namespace lol::kernels

@@ -1,0 +1,189 @@
+// The Lieb-Robinson locality loss, value and gradient in one pass over the planes
+// (lol/loss.hpp). The elementwise kernel is in src/kernels/loss_kernels.inl.
+//
+// Per (sample, channel) plane, in a per-thread workspace of a few (H, W) planes:
+//   E(prev) -> Dilate_r -> d_prev          E(pred) (+ gx*q, gy*q) -> Dilate_r (+ arg-max) -> d_pred
+//   sums of the emerge and vanish terms; for the gradient, dL/dE(pred) = emerge weight + the vanish
+//   seeds routed to their arg-max, then through E's vector-Jacobian product, scaled by
+//   lambda / B * w_b * N.
+// Nothing of full (B, C, H, W) size is materialised besides the caller's grad_pred.
+#include "lol/loss.hpp"
+
+#include <vector>
+
+#include "api.hpp"
+#include "check.hpp"
+#include "dispatch.hpp"
+#include "parallel.hpp"
+#include "planes.hpp"
+#include "workspace.hpp"
+
+namespace lol {
+namespace detail {
+
+namespace {
+
+void check_loss_inputs(const char* api, const Options& options, const Shape& shape,
+                       const LossInputs& in, const LossOutputs& out, const float* loss_out) {
+  check_options(api, options);
+  const int64_t count = check_shape(api, shape);
+  check_not_null(api, in.pred, "pred");
+  check_not_null(api, in.prev, "prev");
+  check_not_null(api, in.radius, "radius");
+  check_not_null(api, loss_out, "loss");
+  const int64_t b = shape.batch, n = shape.height * shape.width;
+  const int64_t f = sizeof(float);
+  check_no_overlap(api,
+                   {{loss_out, f, "loss"},
+                    {out.emerge, b * f, "emerge"},
+                    {out.vanish, b * f, "vanish"},
+                    {out.grad_pred, count * f, "grad_pred"}},
+                   {{in.pred, count * f, "pred"},
+                    {in.prev, count * f, "prev"},
+                    {in.mask, n * f, "mask"},
+                    {in.radius, b * static_cast<int64_t>(sizeof(int32_t)), "radius"},
+                    {in.sigma, b * f, "sigma"}});
+  for (int64_t k = 0; k < b; ++k) {
+    if (in.radius[k] < 0) {
+      fail(Status::invalid_argument, api,
+           "radius[" + std::to_string(k) + "] = " + std::to_string(in.radius[k]) +
+               ", must be >= 0");
+    }
+  }
+  if (options.check_finite) {
+    check_finite(api, in.pred, count, "pred");
+    check_finite(api, in.prev, count, "prev");
+    if (in.mask) check_finite(api, in.mask, n, "mask");
+    if (in.sigma) check_finite(api, in.sigma, b, "sigma");
+  }
+  if (in.mask) {
+    for (int64_t p = 0; p < n; ++p) {
+      if (!(in.mask[p] >= 0.0f && in.mask[p] <= 1.0f)) {
+        fail(Status::invalid_argument, api,
+             "mask[" + std::to_string(p) + "] = " + show(in.mask[p]) + ", must be in [0, 1]");
+      }
+    }
+  }
+  if (in.sigma) {
+    for (int64_t k = 0; k < b; ++k) {
+      if (!(in.sigma[k] >= 0.0f)) {
+        fail(Status::invalid_argument, api,
+             "sigma[" + std::to_string(k) + "] = " + show(in.sigma[k]) + ", must be >= 0");
+      }
+    }
+  }
+}
+
+}  // namespace
+
+float loss(const char* api, const Options& options, const Shape& shape, const LossInputs& in,
+           const LossOutputs& out, const float* loss_slot) {
+  const float local_slot = 0.0f;  // the C++ API returns L: nothing of the caller's to check
+  check_loss_inputs(api, options, shape, in, out, loss_slot ? loss_slot : &local_slot);
+
+  const int64_t batch = shape.batch, channels = shape.channels;
+  const int64_t h = shape.height, w = shape.width, n = h * w;
+  const int64_t items = batch * channels;
+  const double norm =
+      options.reduction == Reduction::mean ? 1.0 / static_cast<double>(channels * n) : 1.0;
+
+  // w_b, and the gradient's scale lambda / B * w_b * N.
+  std::vector<double> weight(static_cast<size_t>(batch), 1.0);
+  std::vector<float> scale(static_cast<size_t>(batch));
+  for (int64_t b = 0; b < batch; ++b) {
+    if (in.sigma) {
+      const double ratio = static_cast<double>(in.sigma[b]) / options.sigma_gate;
+      weight[b] = ratio < 1.0 ? 1.0 - ratio : 0.0;
+    }
+    scale[b] = static_cast<float>(options.lambda / static_cast<double>(batch) * weight[b] * norm);
+  }
+  // A sample whose terms nobody asked for and whose weight is 0 costs nothing.
+  const bool want_terms = out.emerge != nullptr || out.vanish != nullptr;
+  auto skip = [&](int64_t b) { return !want_terms && (weight[b] == 0.0 || options.lambda == 0.0f); };
+
+  const bool grad = out.grad_pred != nullptr;
+  const Planes planes(shape);
+  const bool copies = !planes.contiguous();
+  int64_t max_radius = 0;
+  for (int64_t b = 0; b < batch; ++b) max_radius = in.radius[b] > max_radius ? in.radius[b] : max_radius;
+  int64_t scratch = kernels::dilate_scratch(h, w, max_radius);
+  if (kernels::edges_scratch(w) > scratch) scratch = kernels::edges_scratch(w);
+  if (grad && kernels::edges_backward_scratch(h, w) > scratch) {
+    scratch = kernels::edges_backward_scratch(h, w);
+  }
+  // e_prev, d_prev, e_pred, d_pred; for the gradient gxq, gyq, argcol, argrow, g; NHWC copies.
+  const int workers = worker_count(options.num_threads, items);
+  const Workspace ws(api, workers,
+                     {4 * n, grad ? 5 * n : 0, copies ? (grad ? 3 : 2) * n : 0, scratch});
+
+  std::vector<kernels::LossSums> sums(static_cast<size_t>(items));
+  const auto params = edge_params(options);
+  const float inv_kappa = 1.0f / options.cone_sharpness;
+  const auto& k = kernels();
+  parallel_for(items, workers, [&](int64_t item, int worker) {
+    const int64_t b = item / channels;
+    float* grad_copy = nullptr;
+    float* grad_plane = nullptr;
+    if (skip(b)) {
+      if (grad) {
+        grad_plane = planes.target(out.grad_pred, item, ws.get(worker));
+        for (int64_t p = 0; p < n; ++p) grad_plane[p] = 0.0f;
+        planes.write(grad_plane, out.grad_pred, item);
+      }
+      return;
+    }
+    float* e_prev = ws.get(worker);
+    float* d_prev = e_prev + n;
+    float* e_pred = d_prev + n;
+    float* d_pred = e_pred + n;
+    float* gxq = d_pred + n;
+    float* gyq = gxq + (grad ? n : 0);
+    float* argcol = gyq + (grad ? n : 0);
+    float* argrow = argcol + (grad ? n : 0);
+    float* g = argrow + (grad ? n : 0);
+    float* copy = g + (grad ? n : 0);
+    float* tmp = copy + (copies ? (grad ? 3 : 2) * n : 0);
+    grad_copy = copy + 2 * n;
+
+    const int64_t r = in.radius[b];
+    const float* prev = planes.read(in.prev, item, copy);
+    const float* pred = planes.read(in.pred, item, copy + n);
+    k.edges(params, prev, h, w, e_prev, nullptr, nullptr, tmp);
+    k.dilate(e_prev, h, w, r, d_prev, nullptr, nullptr, tmp);
+    k.edges(params, pred, h, w, e_pred, grad ? gxq : nullptr, grad ? gyq : nullptr, tmp);
+    k.dilate(e_pred, h, w, r, d_pred, grad ? argcol : nullptr, grad ? argrow : nullptr, tmp);
+    sums[static_cast<size_t>(item)] =
+        k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n, inv_kappa, grad ? g : nullptr);
+    if (!grad) return;
+    // d_pred now holds the vanish term's dL/dDilate(E(pred)); g the emerge term's dL/dE(pred).
+    route_to_argmax(d_pred, argcol, argrow, h, w, g);
+    grad_plane = planes.target(out.grad_pred, item, grad_copy);
+    k.edges_backward(params, g, gxq, gyq, h, w, scale[b], grad_plane, tmp);
+    planes.write(grad_plane, out.grad_pred, item);
+  });
+
+  // Fixed order: channels within a sample, then samples.
+  double total = 0.0;
+  for (int64_t b = 0; b < batch; ++b) {
+    double emerge = 0.0, vanish = 0.0;
+    for (int64_t c = 0; c < channels; ++c) {
+      emerge += sums[static_cast<size_t>(b * channels + c)].emerge;
+      vanish += sums[static_cast<size_t>(b * channels + c)].vanish;
+    }
+    emerge *= norm;
+    vanish *= norm;
+    if (out.emerge) out.emerge[b] = static_cast<float>(emerge);
+    if (out.vanish) out.vanish[b] = static_cast<float>(vanish);
+    total += weight[b] * (emerge + vanish);
+  }
+  return static_cast<float>(options.lambda / static_cast<double>(batch) * total);
+}
+
+}  // namespace detail
+
+float loss(const Options& options, const Shape& shape, const LossInputs& inputs,
+           const LossOutputs& outputs) {
+  return detail::loss("lol::loss", options, shape, inputs, outputs);
+}
+
+}  // namespace lol

@@ -1,0 +1,48 @@
+// Access to one (sample, channel) plane of a (B, C, H, W) tensor in either layout. Kernels work on
+// contiguous (H, W) planes: NCHW planes are used in place, NHWC planes are copied in and out.
+#pragma once
+
+#include <cstdint>
+
+#include "lol/types.hpp"
+
+namespace lol::detail {
+
+struct Planes {
+  int64_t channels, height, width;
+  Layout layout;
+
+  explicit Planes(const Shape& s)
+      : channels(s.channels), height(s.height), width(s.width), layout(s.layout) {}
+
+  int64_t plane_size() const { return height * width; }
+  bool contiguous() const { return layout == Layout::nchw || channels == 1; }
+
+  // Offset of plane `item` = b*C + c (NCHW: the plane's start; NHWC: element (b, c, 0, 0)).
+  int64_t offset(int64_t item) const {
+    return contiguous() ? item * plane_size() : (item / channels) * plane_size() * channels +
+                                                    item % channels;
+  }
+
+  // The plane as a contiguous array: itself, or copied into `buffer`.
+  const float* read(const float* tensor, int64_t item, float* buffer) const {
+    const float* src = tensor + offset(item);
+    if (contiguous()) return src;
+    const int64_t n = plane_size();
+    for (int64_t p = 0; p < n; ++p) buffer[p] = src[p * channels];
+    return buffer;
+  }
+
+  // Where to compute the plane: in place, or in `buffer` (then call write()).
+  float* target(float* tensor, int64_t item, float* buffer) const {
+    return contiguous() ? tensor + offset(item) : buffer;
+  }
+  void write(const float* plane, float* tensor, int64_t item) const {
+    if (contiguous()) return;
+    float* dst = tensor + offset(item);
+    const int64_t n = plane_size();
+    for (int64_t p = 0; p < n; ++p) dst[p * channels] = plane[p];
+  }
+};
+
+}  // namespace lol::detail

@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+
+add_executable(lol_tests
+  test_c_api.cpp
+  test_dilate.cpp
+  test_edges.cpp
+  test_loss.cpp
+  test_properties.cpp
+  test_simd.cpp)
+target_include_directories(lol_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lol_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
+lol_own_code(lol_tests)
+
+# The whole suite once per SIMD target: LOL_SIMD forces the target (capped at what the CPU has;
+# tests/test_simd.cpp skips a target this CPU lacks), and every kernel is compared with the
+# scalar reference written in the tests.
+foreach(target scalar sse2 avx2 avx512)
+  add_test(NAME lol_tests.${target} COMMAND lol_tests)
+  set_tests_properties(lol_tests.${target} PROPERTIES ENVIRONMENT "LOL_SIMD=${target}")
+endforeach()
+
+# The C99 example: the header stays valid C, and a C caller links and runs.
+add_test(NAME c_example COMMAND lol_c_example)
+add_test(NAME synthetic_pair_example COMMAND lol_synthetic_pair)
