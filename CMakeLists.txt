@@ -96,8 +96,8 @@ set_target_properties(lol PROPERTIES
   EXPORT_NAME lol)
 
 # lol/xtensor.hpp: xtensor adaptors over the C++ API (header-only; pulls in xtensor).
-find_package(xtensor 0.24 QUIET)
-if(xtensor_FOUND)
+find_package(xtensor 0.24 REQUIRED)
+if(TRUE)
   add_library(lol_xtensor INTERFACE)
   add_library(lol::xtensor ALIAS lol_xtensor)
   target_link_libraries(lol_xtensor INTERFACE lol xtensor)

@@ -1,1 +1,7 @@
+find_package(benchmark REQUIRED)
 
+# Google Benchmark suite of the operators and the fused loss. LOL_SIMD=scalar|sse2|avx2|avx512
+# selects the target for a run.
+add_executable(lol_bench bench_operators.cpp)
+target_link_libraries(lol_bench PRIVATE lol::lol benchmark::benchmark)
+lol_own_code(lol_bench)

@@ -11,7 +11,8 @@ static void draw_square(float* frame, int top, int left) {
   for (c = 0; c < C; ++c)
     for (i = 0; i < H; ++i)
       for (j = 0; j < W; ++j)
-        frame[(c * H + i) * W + j] = (i >= top && i < top + 5 && j >= left && j < left + 5) ? 1.0f : -1.0f;
+        frame[(c * H + i) * W + j] =
+            (i >= top && i < top + 5 && j >= left && j < left + 5) ? 1.0f : -1.0f;
 }
 
 int main(void) {
@@ -27,7 +28,8 @@ int main(void) {
   shape.height = H;
   shape.width = W;
   shape.layout = LOL_LAYOUT_NCHW;
-  for (b = 0; b < B; ++b) draw_square(prev + b * C * H * W, 5, 5);
+  for (b = 0; b < B; ++b)
+    draw_square(prev + b * C * H * W, 5, 5);
   draw_square(pred, 5, 6);              /* moved by 1: inside the cone */
   draw_square(pred + C * H * W, 5, 10); /* moved by 5: outside */
 
@@ -40,7 +42,8 @@ int main(void) {
     return EXIT_FAILURE;
   }
   printf("lol %s (%s): L = %g\n", lol_version_string(), lol_simd_target(), loss);
-  for (b = 0; b < B; ++b) printf("  sample %d: emerge %g, vanish %g\n", b, emerge[b], vanish[b]);
+  for (b = 0; b < B; ++b)
+    printf("  sample %d: emerge %g, vanish %g\n", b, emerge[b], vanish[b]);
 
   /* Bad input gets a status and a message, and writes nothing. */
   shape.height = 0;

@@ -21,7 +21,8 @@ struct Sprite {
 };
 
 void draw(const std::vector<Sprite>& sprites, int64_t shift, float* frame) {
-  for (int64_t p = 0; p < kFrame; ++p) frame[p] = -1.0f;
+  for (int64_t p = 0; p < kFrame; ++p)
+    frame[p] = -1.0f;
   for (const Sprite& s : sprites) {
     for (int64_t c = 0; c < kChannels; ++c) {
       for (int64_t i = s.top; i < s.top + s.size && i < kHeight; ++i) {
@@ -46,7 +47,8 @@ int main() {
   draw(sprites, 6, step6.data());
   std::mt19937 rng(7);
   std::normal_distribution<float> noise(0.0f, 0.05f);
-  for (int64_t b = 0; b < batch; ++b) draw(sprites, 0, prev.data() + b * kFrame);
+  for (int64_t b = 0; b < batch; ++b)
+    draw(sprites, 0, prev.data() + b * kFrame);
   for (int64_t p = 0; p < kFrame; ++p) {
     pred[p] = step1[p];
     pred[kFrame + p] = step6[p];
@@ -80,7 +82,8 @@ int main() {
   std::printf("%-32s %12s %12s %14s\n", "prediction", "emerge", "vanish", "|dL/dpred|_1");
   for (int64_t b = 0; b < batch; ++b) {
     double norm = 0.0;
-    for (int64_t p = 0; p < kFrame; ++p) norm += std::fabs(grad[b * kFrame + p]);
+    for (int64_t p = 0; p < kFrame; ++p)
+      norm += std::fabs(grad[b * kFrame + p]);
     std::printf("%-32s %12.6f %12.6f %14.6e\n", names[b], emerge[b], vanish[b], norm);
   }
   std::printf("L = %.9g\n", loss);

@@ -28,15 +28,15 @@ int64_t check_shape(const char* api, const Shape& shape) {
                {shape.width, "shape.width"}};
   for (const auto& size : sizes) {
     if (size.value <= 0) {
-      fail(Status::shape, api, std::string(size.name) + " = " + std::to_string(size.value) +
-                                   ", must be > 0");
+      fail(Status::shape, api,
+           std::string(size.name) + " = " + std::to_string(size.value) + ", must be > 0");
     }
   }
   constexpr int64_t kMaxSide = std::numeric_limits<int32_t>::max();
   if (shape.height > kMaxSide || shape.width > kMaxSide) {
     fail(Status::shape, api,
-         "shape.height = " + std::to_string(shape.height) + ", shape.width = " +
-             std::to_string(shape.width) + ": each must be < 2^31");
+         "shape.height = " + std::to_string(shape.height) +
+             ", shape.width = " + std::to_string(shape.width) + ": each must be < 2^31");
   }
   const auto layout = static_cast<int32_t>(shape.layout);
   if (layout != 0 && layout != 1) {
@@ -80,7 +80,8 @@ void check_options(const char* api, const Options& o) {
   require(range * 4.0 < std::numeric_limits<float>::max() && range >= 1e-30, api,
           "options.value_hi - options.value_lo", range, "must be in [1e-30, 8e37]");
   const auto op = static_cast<int32_t>(o.gradient_operator);
-  require(op == 0 || op == 1, api, "options.gradient_operator", op, "must be 0 (Sobel) or 1 (central)");
+  require(op == 0 || op == 1, api, "options.gradient_operator", op,
+          "must be 0 (Sobel) or 1 (central)");
   require(o.edge_threshold >= 0.0f && o.edge_threshold < 1.0f, api, "options.edge_threshold",
           o.edge_threshold, "must be in [0, 1)");
   require(o.cone_sharpness > 0.0f && o.cone_sharpness <= 1.0f, api, "options.cone_sharpness",
@@ -110,7 +111,8 @@ void check_radius(const char* api, int64_t radius, const char* name) {
 void check_finite(const char* api, const float* data, int64_t count, const char* name) {
   // Branch-free scan first (vectorisable); locate the culprit only on failure.
   bool all_finite = true;
-  for (int64_t k = 0; k < count; ++k) all_finite &= std::isfinite(data[k]);
+  for (int64_t k = 0; k < count; ++k)
+    all_finite &= std::isfinite(data[k]);
   if (all_finite) return;
   for (int64_t k = 0; k < count; ++k) {
     if (!std::isfinite(data[k])) {
@@ -132,7 +134,8 @@ void check_no_overlap(const char* api, std::initializer_list<Buffer> outputs,
     for (const Buffer& in : inputs) {
       if (in.data != nullptr && overlaps(*out, in)) {
         fail(Status::invalid_argument, api,
-             std::string(out->name) + " overlaps the input " + in.name + ": outputs need their own memory");
+             std::string(out->name) + " overlaps the input " + in.name +
+                 ": outputs need their own memory");
       }
     }
     for (auto other = outputs.begin(); other != out; ++other) {

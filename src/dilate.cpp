@@ -103,7 +103,8 @@ void dilate_backward(const char* api, const Shape& shape, const float* a, int32_
     const float* seed = planes.read(grad_out, item, copy + n);
     k.dilate(plane, h, w, radius, values, argcol, argrow, scratch);
     float* result = planes.target(grad_a, item, copy + 2 * n);
-    for (int64_t p = 0; p < n; ++p) result[p] = 0.0f;
+    for (int64_t p = 0; p < n; ++p)
+      result[p] = 0.0f;
     route_to_argmax(seed, argcol, argrow, h, w, result);
     planes.write(result, grad_a, item);
   });
@@ -117,8 +118,7 @@ void dilate(const Shape& shape, const float* a, int32_t radius, float* out, int3
 
 void dilate_backward(const Shape& shape, const float* a, int32_t radius, const float* grad_out,
                      float* grad_a, int32_t num_threads) {
-  detail::dilate_backward("lol::dilate_backward", shape, a, radius, grad_out, grad_a,
-                          num_threads);
+  detail::dilate_backward("lol::dilate_backward", shape, a, radius, grad_out, grad_a, num_threads);
 }
 
 }  // namespace lol

@@ -32,8 +32,8 @@ Level cpu_level() noexcept {
   const bool avx = (ecx & bit_AVX) != 0;
   if (!osxsave || !avx) return kSse2;
   const unsigned long long xcr0 = read_xcr0();
-  const bool ymm_state = (xcr0 & 0x6) == 0x6;     // SSE and AVX state
-  const bool zmm_state = (xcr0 & 0xe6) == 0xe6;   // plus opmask, ZMM0-15 upper, ZMM16-31
+  const bool ymm_state = (xcr0 & 0x6) == 0x6;    // SSE and AVX state
+  const bool zmm_state = (xcr0 & 0xe6) == 0xe6;  // plus opmask, ZMM0-15 upper, ZMM16-31
   if (!ymm_state) return kSse2;
   if (__get_cpuid_max(0, nullptr) < 7) return kSse2;
   __cpuid_count(7, 0, eax, ebx, ecx, edx);
@@ -44,7 +44,9 @@ Level cpu_level() noexcept {
   return kSse2;
 }
 #else
-Level cpu_level() noexcept { return kScalar; }
+Level cpu_level() noexcept {
+  return kScalar;
+}
 #endif
 
 // LOL_SIMD, or -1 when unset or unknown.
@@ -84,5 +86,7 @@ const kernels::KernelTable& kernels() noexcept {
 }  // namespace lol::detail
 
 namespace lol {
-const char* simd_target() noexcept { return detail::kernels().name; }
+const char* simd_target() noexcept {
+  return detail::kernels().name;
+}
 }  // namespace lol

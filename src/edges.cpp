@@ -20,9 +20,9 @@ kernels::EdgeParams edge_params(const Options& options) noexcept {
   const float full = central ? range * 0.5f : range * 4.0f;
   p.central = central;
   p.threshold = options.edge_threshold;
-  p.inv_ramp = 1.0f / (1.0f - options.edge_threshold);
-  p.inv_full = 1.0f / full;
-  p.ramp_scale = p.inv_ramp * p.inv_full;
+  p.ramp_width = 1.0f - options.edge_threshold;
+  p.full = full;
+  p.ramp_scale = 1.0f / (p.ramp_width * full);
   return p;
 }
 
@@ -40,8 +40,7 @@ void edges(const char* api, const Options& options, const Shape& shape, const fl
   const int64_t n = planes.plane_size(), items = shape.batch * shape.channels;
   const bool copies = !planes.contiguous();
   const int workers = worker_count(options.num_threads, items);
-  const Workspace ws(api, workers,
-                     {copies ? 2 * n : 0, kernels::edges_scratch(shape.width)});
+  const Workspace ws(api, workers, {copies ? 2 * n : 0, kernels::edges_scratch(shape.width)});
   const auto params = edge_params(options);
   const auto& k = kernels();
   parallel_for(items, workers, [&](int64_t item, int worker) {

@@ -45,9 +45,9 @@ void check_loss_inputs(const char* api, const Options& options, const Shape& sha
                     {in.sigma, b * f, "sigma"}});
   for (int64_t k = 0; k < b; ++k) {
     if (in.radius[k] < 0) {
-      fail(Status::invalid_argument, api,
-           "radius[" + std::to_string(k) + "] = " + std::to_string(in.radius[k]) +
-               ", must be >= 0");
+      fail(
+          Status::invalid_argument, api,
+          "radius[" + std::to_string(k) + "] = " + std::to_string(in.radius[k]) + ", must be >= 0");
     }
   }
   if (options.check_finite) {
@@ -99,13 +99,16 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
   }
   // A sample whose terms nobody asked for and whose weight is 0 costs nothing.
   const bool want_terms = out.emerge != nullptr || out.vanish != nullptr;
-  auto skip = [&](int64_t b) { return !want_terms && (weight[b] == 0.0 || options.lambda == 0.0f); };
+  auto skip = [&](int64_t b) {
+    return !want_terms && (weight[b] == 0.0 || options.lambda == 0.0f);
+  };
 
   const bool grad = out.grad_pred != nullptr;
   const Planes planes(shape);
   const bool copies = !planes.contiguous();
   int64_t max_radius = 0;
-  for (int64_t b = 0; b < batch; ++b) max_radius = in.radius[b] > max_radius ? in.radius[b] : max_radius;
+  for (int64_t b = 0; b < batch; ++b)
+    max_radius = in.radius[b] > max_radius ? in.radius[b] : max_radius;
   int64_t scratch = kernels::dilate_scratch(h, w, max_radius);
   if (kernels::edges_scratch(w) > scratch) scratch = kernels::edges_scratch(w);
   if (grad && kernels::edges_backward_scratch(h, w) > scratch) {
@@ -118,7 +121,6 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
 
   std::vector<kernels::LossSums> sums(static_cast<size_t>(items));
   const auto params = edge_params(options);
-  const float inv_kappa = 1.0f / options.cone_sharpness;
   const auto& k = kernels();
   parallel_for(items, workers, [&](int64_t item, int worker) {
     const int64_t b = item / channels;
@@ -127,7 +129,8 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
     if (skip(b)) {
       if (grad) {
         grad_plane = planes.target(out.grad_pred, item, ws.get(worker));
-        for (int64_t p = 0; p < n; ++p) grad_plane[p] = 0.0f;
+        for (int64_t p = 0; p < n; ++p)
+          grad_plane[p] = 0.0f;
         planes.write(grad_plane, out.grad_pred, item);
       }
       return;
@@ -152,8 +155,8 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
     k.dilate(e_prev, h, w, r, d_prev, nullptr, nullptr, tmp);
     k.edges(params, pred, h, w, e_pred, grad ? gxq : nullptr, grad ? gyq : nullptr, tmp);
     k.dilate(e_pred, h, w, r, d_pred, grad ? argcol : nullptr, grad ? argrow : nullptr, tmp);
-    sums[static_cast<size_t>(item)] =
-        k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n, inv_kappa, grad ? g : nullptr);
+    sums[static_cast<size_t>(item)] = k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n,
+                                                   options.cone_sharpness, grad ? g : nullptr);
     if (!grad) return;
     // d_pred now holds the vanish term's dL/dDilate(E(pred)); g the emerge term's dL/dE(pred).
     route_to_argmax(d_pred, argcol, argrow, h, w, g);

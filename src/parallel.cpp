@@ -27,13 +27,15 @@ void parallel_for(int64_t items, int workers, const std::function<void(int64_t, 
   if (workers > 1) {
     try {
       threads.reserve(static_cast<size_t>(workers - 1));
-      for (int worker = 1; worker < workers; ++worker) threads.emplace_back(work, worker);
+      for (int worker = 1; worker < workers; ++worker)
+        threads.emplace_back(work, worker);
     } catch (...) {
       // Fewer threads than asked for: the ones running, and this one, share all the items.
     }
   }
   work(0);
-  for (auto& thread : threads) thread.join();
+  for (auto& thread : threads)
+    thread.join();
 }
 
 }  // namespace lol::detail

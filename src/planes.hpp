@@ -20,8 +20,8 @@ struct Planes {
 
   // Offset of plane `item` = b*C + c (NCHW: the plane's start; NHWC: element (b, c, 0, 0)).
   int64_t offset(int64_t item) const {
-    return contiguous() ? item * plane_size() : (item / channels) * plane_size() * channels +
-                                                    item % channels;
+    return contiguous() ? item * plane_size()
+                        : (item / channels) * plane_size() * channels + item % channels;
   }
 
   // The plane as a contiguous array: itself, or copied into `buffer`.
@@ -29,7 +29,8 @@ struct Planes {
     const float* src = tensor + offset(item);
     if (contiguous()) return src;
     const int64_t n = plane_size();
-    for (int64_t p = 0; p < n; ++p) buffer[p] = src[p * channels];
+    for (int64_t p = 0; p < n; ++p)
+      buffer[p] = src[p * channels];
     return buffer;
   }
 
@@ -41,7 +42,8 @@ struct Planes {
     if (contiguous()) return;
     float* dst = tensor + offset(item);
     const int64_t n = plane_size();
-    for (int64_t p = 0; p < n; ++p) dst[p * channels] = plane[p];
+    for (int64_t p = 0; p < n; ++p)
+      dst[p * channels] = plane[p];
   }
 };
 

@@ -17,14 +17,17 @@ class Workspace {
   // `parts` are counts of floats; their sum is what each worker gets.
   Workspace(const char* api, int workers, std::initializer_list<int64_t> parts) {
     double total = 0.0;
-    for (int64_t part : parts) total += static_cast<double>(part);
+    for (int64_t part : parts)
+      total += static_cast<double>(part);
     // 2^58 floats is far beyond any machine; beyond it int64 arithmetic could overflow.
     if (total * workers > 0x1p58) fail_size(api, total * workers);
     floats_ = 0;
-    for (int64_t part : parts) floats_ += part;
+    for (int64_t part : parts)
+      floats_ += part;
     buffers_.reserve(static_cast<size_t>(workers));
     for (int w = 0; w < workers; ++w) {
-      buffers_.emplace_back(new (std::nothrow) float[static_cast<size_t>(floats_ > 0 ? floats_ : 1)]);
+      buffers_.emplace_back(
+          new (std::nothrow) float[static_cast<size_t>(floats_ > 0 ? floats_ : 1)]);
       if (!buffers_.back()) fail_size(api, static_cast<double>(floats_) * workers);
     }
   }

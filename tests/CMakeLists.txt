@@ -6,9 +6,10 @@ add_executable(lol_tests
   test_edges.cpp
   test_loss.cpp
   test_properties.cpp
-  test_simd.cpp)
+  test_simd.cpp
+  test_xtensor.cpp)
 target_include_directories(lol_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(lol_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
+target_link_libraries(lol_tests PRIVATE lol::lol lol::xtensor GTest::gtest GTest::gtest_main)
 lol_own_code(lol_tests)
 
 # The whole suite once per SIMD target: LOL_SIMD forces the target (capped at what the CPU has;
@@ -17,6 +18,26 @@ lol_own_code(lol_tests)
 foreach(target scalar sse2 avx2 avx512)
   add_test(NAME lol_tests.${target} COMMAND lol_tests)
   set_tests_properties(lol_tests.${target} PROPERTIES ENVIRONMENT "LOL_SIMD=${target}")
+endforeach()
+
+# Elementwise results are the same bits on every target: each target writes its results, then
+# each file is compared with the scalar target's.
+add_executable(lol_cross_target cross_target.cpp)
+target_link_libraries(lol_cross_target PRIVATE lol::lol)
+lol_own_code(lol_cross_target)
+foreach(target scalar sse2 avx2 avx512)
+  add_test(NAME cross_target.write.${target}
+           COMMAND lol_cross_target ${CMAKE_CURRENT_BINARY_DIR}/cross_target_${target}.bin)
+  set_tests_properties(cross_target.write.${target} PROPERTIES
+    ENVIRONMENT "LOL_SIMD=${target}" FIXTURES_SETUP cross_target_files)
+endforeach()
+foreach(target sse2 avx2 avx512)
+  add_test(NAME cross_target.same_bits.${target}
+           COMMAND ${CMAKE_COMMAND} -E compare_files
+                   ${CMAKE_CURRENT_BINARY_DIR}/cross_target_scalar.bin
+                   ${CMAKE_CURRENT_BINARY_DIR}/cross_target_${target}.bin)
+  set_tests_properties(cross_target.same_bits.${target} PROPERTIES
+    FIXTURES_REQUIRED cross_target_files)
 endforeach()
 
 # The C99 example: the header stays valid C, and a C caller links and runs.

@@ -1,1 +1,232 @@
+// lol::edges and lol::edges_backward against the double-precision reference (tests/reference.hpp)
+// and against central finite differences, on odd sizes, both operators, both layouts.
 #include <gtest/gtest.h>
+
+#include <lol/edges.hpp>
+#include <lol/error.hpp>
+
+#include <random>
+
+#include "reference.hpp"
+
+namespace {
+
+struct EdgeCase {
+  int64_t b, c, h, w;
+  bool central;
+  float threshold;
+  float lo, hi;
+};
+
+lol::Options options_for(const EdgeCase& k) {
+  lol::Options o;
+  o.gradient_operator = k.central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
+  o.edge_threshold = k.threshold;
+  o.value_lo = k.lo;
+  o.value_hi = k.hi;
+  return o;
+}
+
+ref::Params params_for(const EdgeCase& k) {
+  ref::Params p;
+  p.central = k.central;
+  p.threshold = k.threshold;
+  p.lo = k.lo;
+  p.hi = k.hi;
+  return p;
+}
+
+// Sprites in [lo, hi] plus a little noise: flat regions, ramps and saturated edges all occur.
+std::vector<float> sprite_batch(const EdgeCase& k, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<double> x(static_cast<size_t>(k.b * k.c * k.h * k.w));
+  for (int64_t b = 0; b < k.b; ++b) {
+    const auto sprites = ref::random_sprites(rng, 4, k.c, k.h, k.w);
+    ref::draw_sprites(sprites, k.c, k.h, k.w, 0, 0, 0.0, 0.02, rng, x.data() + b * k.c * k.h * k.w);
+  }
+  const double mid = 0.5 * (k.lo + k.hi), half = 0.5 * (k.hi - k.lo);
+  for (double& v : x)
+    v = mid + half * v;  // sprites are in [-0.8, 0.8]: map [-1, 1] to [lo, hi]
+  return ref::to_float(x);
+}
+
+class EdgesVsReference : public ::testing::TestWithParam<EdgeCase> {};
+
+TEST_P(EdgesVsReference, ForwardMatches) {
+  const EdgeCase k = GetParam();
+  const ref::Dims d{k.b, k.c, k.h, k.w};
+  const auto x = sprite_batch(k, 11);
+  std::vector<float> e(x.size(), -7.0f);
+  lol::edges(options_for(k), {k.b, k.c, k.h, k.w, lol::Layout::nchw}, x.data(), e.data());
+  const auto xd = ref::to_double(x);
+  for (int64_t plane = 0; plane < k.b * k.c; ++plane) {
+    const auto expect = ref::edges_plane(params_for(k), xd.data() + plane * d.plane(), k.h, k.w);
+    for (int64_t q = 0; q < d.plane(); ++q) {
+      ASSERT_NEAR(e[plane * d.plane() + q], expect.e[q], 2e-6)
+          << "plane " << plane << " pixel " << q << " u = " << expect.u[q];
+      if (expect.e[q] == 0.0) {
+        ASSERT_EQ(e[plane * d.plane() + q], 0.0f) << "dead zone is exact";
+      }
+    }
+  }
+}
+
+TEST_P(EdgesVsReference, BackwardMatchesReferenceAdjoint) {
+  const EdgeCase k = GetParam();
+  const ref::Dims d{k.b, k.c, k.h, k.w};
+  const auto x = sprite_batch(k, 12);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  std::vector<float> g(x.size());
+  for (float& v : g)
+    v = uniform(rng);
+  std::vector<float> grad(x.size());
+  lol::edges_backward(options_for(k), {k.b, k.c, k.h, k.w, lol::Layout::nchw}, x.data(), g.data(),
+                      grad.data());
+  const auto xd = ref::to_double(x), gd = ref::to_double(g);
+  std::vector<double> expect(x.size(), 0.0);
+  double scale = 0.0;
+  for (int64_t plane = 0; plane < k.b * k.c; ++plane) {
+    const auto ep = ref::edges_plane(params_for(k), xd.data() + plane * d.plane(), k.h, k.w);
+    ref::edges_backward_plane(params_for(k), ep, gd.data() + plane * d.plane(), k.h, k.w,
+                              expect.data() + plane * d.plane());
+  }
+  for (double v : expect)
+    scale = std::max(scale, std::fabs(v));
+  for (size_t q = 0; q < x.size(); ++q) {
+    ASSERT_NEAR(grad[q], expect[q], 1e-5 * (scale + 1e-3)) << "element " << q;
+  }
+}
+
+TEST_P(EdgesVsReference, LayoutsAgreeBitwise) {
+  const EdgeCase k = GetParam();
+  const ref::Dims d{k.b, k.c, k.h, k.w};
+  const auto x = sprite_batch(k, 13);
+  std::vector<float> g(x.size());
+  for (size_t q = 0; q < g.size(); ++q)
+    g[q] = static_cast<float>(q % 7) - 3.0f;
+  std::vector<float> e_nchw(x.size()), e_nhwc(x.size()), gr_nchw(x.size()), gr_nhwc(x.size());
+  const lol::Options o = options_for(k);
+  lol::edges(o, {k.b, k.c, k.h, k.w, lol::Layout::nchw}, x.data(), e_nchw.data());
+  lol::edges_backward(o, {k.b, k.c, k.h, k.w, lol::Layout::nchw}, x.data(), g.data(),
+                      gr_nchw.data());
+  const auto x_t = ref::nchw_to_nhwc(x, d), g_t = ref::nchw_to_nhwc(g, d);
+  lol::edges(o, {k.b, k.c, k.h, k.w, lol::Layout::nhwc}, x_t.data(), e_nhwc.data());
+  lol::edges_backward(o, {k.b, k.c, k.h, k.w, lol::Layout::nhwc}, x_t.data(), g_t.data(),
+                      gr_nhwc.data());
+  EXPECT_EQ(ref::nhwc_to_nchw(e_nhwc, d), e_nchw);
+  EXPECT_EQ(ref::nhwc_to_nchw(gr_nhwc, d), gr_nchw);
+}
+
+INSTANTIATE_TEST_SUITE_P(OddSizes, EdgesVsReference,
+                         ::testing::Values(EdgeCase{1, 1, 1, 1, false, 0.05f, -1, 1},
+                                           EdgeCase{1, 1, 1, 7, false, 0.05f, -1, 1},
+                                           EdgeCase{1, 2, 7, 1, true, 0.05f, -1, 1},
+                                           EdgeCase{2, 3, 2, 2, false, 0.0f, -1, 1},
+                                           EdgeCase{1, 3, 63, 65, false, 0.05f, -1, 1},
+                                           EdgeCase{2, 3, 63, 65, true, 0.05f, -1, 1},
+                                           EdgeCase{1, 1, 64, 64, false, 0.3f, 0, 255},
+                                           EdgeCase{3, 2, 17, 33, true, 0.0f, 0, 1},
+                                           EdgeCase{2, 1, 5, 31, false, 0.9f, -1, 1}));
+
+TEST(Edges, FullContrastStraightEdgeIsOne) {
+  // A vertical step from lo to hi: the two columns beside it have u = 1, E = 1; the rest 0.
+  for (bool central : {false, true}) {
+    const int64_t h = 6, w = 8;
+    std::vector<float> x(h * w);
+    for (int64_t i = 0; i < h; ++i)
+      for (int64_t j = 0; j < w; ++j)
+        x[i * w + j] = j < 4 ? -1.0f : 1.0f;
+    std::vector<float> e(x.size());
+    lol::Options o;
+    o.gradient_operator = central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
+    lol::edges(o, {1, 1, h, w, lol::Layout::nchw}, x.data(), e.data());
+    for (int64_t i = 0; i < h; ++i) {
+      for (int64_t j = 0; j < w; ++j) {
+        EXPECT_EQ(e[i * w + j], (j == 3 || j == 4) ? 1.0f : 0.0f) << i << "," << j;
+      }
+    }
+  }
+}
+
+TEST(Edges, RipplesUnderTheDeadZoneAreExactlyZero) {
+  const int64_t h = 16, w = 19;
+  std::vector<float> x(h * w);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> ripple(-0.02f, 0.02f);  // |Sobel| <= 0.16 < 0.05 * 8
+  for (float& v : x)
+    v = 0.3f + ripple(rng);
+  std::vector<float> e(x.size(), 1.0f), grad(x.size(), 1.0f), g(x.size(), 1.0f);
+  lol::edges({}, {1, 1, h, w, lol::Layout::nchw}, x.data(), e.data());
+  lol::edges_backward({}, {1, 1, h, w, lol::Layout::nchw}, x.data(), g.data(), grad.data());
+  for (size_t q = 0; q < x.size(); ++q) {
+    EXPECT_EQ(e[q], 0.0f);
+    EXPECT_EQ(grad[q], 0.0f);
+  }
+}
+
+TEST(Edges, BackwardMatchesFiniteDifferences) {
+  // d/dx of sum_p g[p] E(x)[p], by central differences of the double reference, at coordinates
+  // where no pixel changes regime between x - h and x + h.
+  for (bool central : {false, true}) {
+    const EdgeCase k{1, 2, 9, 11, central, 0.05f, -1, 1};
+    const ref::Params p = params_for(k);
+    const auto x = sprite_batch(k, 21);
+    std::vector<float> g(x.size());
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+    for (float& v : g)
+      v = uniform(rng);
+    std::vector<float> grad(x.size());
+    lol::edges_backward(options_for(k), {k.b, k.c, k.h, k.w, lol::Layout::nchw}, x.data(), g.data(),
+                        grad.data());
+    const int64_t n = k.h * k.w;
+    auto objective = [&](const std::vector<double>& xd, std::vector<int>* regime) {
+      double total = 0.0;
+      for (int64_t plane = 0; plane < k.c; ++plane) {
+        const auto ep = ref::edges_plane(p, xd.data() + plane * n, k.h, k.w);
+        for (int64_t q = 0; q < n; ++q) {
+          total += g[plane * n + q] * ep.e[q];
+          if (regime) {
+            regime->push_back(ep.u[q] <= p.threshold ? 0 : ep.u[q] < 1.0 ? 1 : 2);
+          }
+        }
+      }
+      return total;
+    };
+    const double step = 1e-5;
+    int checked = 0;
+    for (size_t q = 0; q < x.size(); ++q) {
+      auto plus = ref::to_double(x), minus = ref::to_double(x);
+      plus[q] += step;
+      minus[q] -= step;
+      std::vector<int> r0, r1, r2;
+      objective(ref::to_double(x), &r0);
+      const double f1 = objective(plus, &r1), f2 = objective(minus, &r2);
+      if (r0 != r1 || r0 != r2) continue;
+      const double fd = (f1 - f2) / (2 * step);
+      EXPECT_NEAR(grad[q], fd, 1e-4 + 1e-3 * std::fabs(fd)) << "element " << q;
+      checked += fd != 0.0;
+    }
+    EXPECT_GT(checked, 20) << "too few coordinates with a non-zero gradient were checked";
+  }
+}
+
+TEST(Edges, BadInputThrowsBeforeWriting) {
+  std::vector<float> x(12, 0.0f), e(12, 5.0f);
+  lol::Options o;
+  o.edge_threshold = 1.0f;
+  try {
+    lol::edges(o, {1, 1, 3, 4, lol::Layout::nchw}, x.data(), e.data());
+    FAIL() << "expected lol::Error";
+  } catch (const lol::Error& err) {
+    EXPECT_EQ(err.status(), lol::Status::invalid_argument);
+    EXPECT_NE(std::string(err.what()).find("lol::edges: options.edge_threshold = 1"),
+              std::string::npos)
+        << err.what();
+  }
+  for (float v : e)
+    EXPECT_EQ(v, 5.0f);
+}
+
+}  // namespace

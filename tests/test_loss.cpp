@@ -1,1 +1,361 @@
+// lol::loss against the double-precision reference (tests/reference.hpp): value, per-sample terms
+// and gradient across options; the gradient against central finite differences; layouts,
+// thread counts and repeated runs bitwise identical.
 #include <gtest/gtest.h>
+
+#include <lol/error.hpp>
+#include <lol/loss.hpp>
+
+#include <cstring>
+#include <random>
+
+#include "reference.hpp"
+
+namespace {
+
+struct Case {
+  ref::Dims dims;
+  float kappa = 1.0f;
+  bool central = false;
+  bool sum = false;
+  bool masked = false;
+  bool gated = false;
+  std::vector<int32_t> radius;
+  float threshold = 0.05f;
+};
+
+// A batch of sprite transitions: prev has sprites, pred the same sprites moved by a few pixels
+// (different per sample, some beyond the radius), a sprite that appears, and noise.
+struct Batch {
+  std::vector<float> pred, prev, mask, sigma;
+};
+
+Batch make_batch(const Case& k, uint32_t seed) {
+  const ref::Dims& d = k.dims;
+  std::mt19937 rng(seed);
+  std::vector<double> pred(d.size()), prev(d.size());
+  std::uniform_int_distribution<int64_t> shift(-3, 3);
+  for (int64_t b = 0; b < d.b; ++b) {
+    auto sprites = ref::random_sprites(rng, 3, d.c, d.h, d.w);
+    const int64_t off = b * d.c * d.plane();
+    ref::draw_sprites(sprites, d.c, d.h, d.w, 0, 0, 0.0, 0.01, rng, prev.data() + off);
+    auto moved = sprites;
+    moved.push_back(ref::random_sprites(rng, 1, d.c, d.h, d.w)[0]);  // a spawn
+    ref::draw_sprites(moved, d.c, d.h, d.w, shift(rng), shift(rng), 0.0, 0.01, rng,
+                      pred.data() + off);
+  }
+  Batch batch{ref::to_float(pred), ref::to_float(prev), {}, {}};
+  if (k.masked) {
+    std::uniform_real_distribution<float> m(0.0f, 1.0f);
+    batch.mask.resize(d.plane());
+    for (float& v : batch.mask)
+      v = m(rng);
+    for (int64_t j = 0; j < std::min<int64_t>(d.w, 4); ++j)
+      batch.mask[j] = 0.0f;  // a HUD row
+  }
+  if (k.gated) {
+    batch.sigma.resize(d.b);
+    for (int64_t b = 0; b < d.b; ++b)
+      batch.sigma[b] = 0.4f * static_cast<float>(b % 4);  // 1.2 gated
+  }
+  return batch;
+}
+
+void PrintTo(const Case& k, std::ostream* os) {
+  *os << "(" << k.dims.b << ", " << k.dims.c << ", " << k.dims.h << ", " << k.dims.w << ") kappa "
+      << k.kappa << (k.central ? " central" : " sobel") << (k.sum ? " sum" : " mean")
+      << (k.masked ? " masked" : "") << (k.gated ? " gated" : "") << " t " << k.threshold;
+}
+
+lol::Options options_for(const Case& k) {
+  lol::Options o;
+  o.cone_sharpness = k.kappa;
+  o.gradient_operator = k.central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
+  o.reduction = k.sum ? lol::Reduction::sum : lol::Reduction::mean;
+  o.edge_threshold = k.threshold;
+  o.lambda = 0.5f;
+  return o;
+}
+
+ref::Params params_for(const Case& k) {
+  ref::Params p;
+  p.kappa = k.kappa;
+  p.central = k.central;
+  p.mean = !k.sum;
+  p.threshold = k.threshold;
+  p.lambda = 0.5;
+  return p;
+}
+
+struct Result {
+  float loss = 0.0f;
+  std::vector<float> emerge, vanish, grad;
+};
+
+Result run(const Case& k, const Batch& batch, lol::Layout layout = lol::Layout::nchw,
+           int32_t threads = 0, bool with_grad = true) {
+  const ref::Dims& d = k.dims;
+  Result r;
+  r.emerge.assign(d.b, -1.0f);
+  r.vanish.assign(d.b, -1.0f);
+  if (with_grad) r.grad.assign(d.size(), -1.0f);
+  lol::Options o = options_for(k);
+  o.num_threads = threads;
+  lol::LossInputs in;
+  const bool nhwc = layout == lol::Layout::nhwc;
+  const auto pred = nhwc ? ref::nchw_to_nhwc(batch.pred, d) : batch.pred;
+  const auto prev = nhwc ? ref::nchw_to_nhwc(batch.prev, d) : batch.prev;
+  in.pred = pred.data();
+  in.prev = prev.data();
+  in.mask = batch.mask.empty() ? nullptr : batch.mask.data();
+  in.sigma = batch.sigma.empty() ? nullptr : batch.sigma.data();
+  in.radius = k.radius.data();
+  lol::LossOutputs out;
+  out.emerge = r.emerge.data();
+  out.vanish = r.vanish.data();
+  out.grad_pred = with_grad ? r.grad.data() : nullptr;
+  r.loss = lol::loss(o, {d.b, d.c, d.h, d.w, layout}, in, out);
+  if (nhwc && with_grad) r.grad = ref::nhwc_to_nchw(r.grad, d);
+  return r;
+}
+
+ref::LossResult reference(const Case& k, const Batch& batch, bool with_margin = false) {
+  const auto mask = ref::to_double(batch.mask), sigma = ref::to_double(batch.sigma);
+  std::vector<int64_t> radius(k.radius.begin(), k.radius.end());
+  return ref::loss(params_for(k), k.dims, ref::to_double(batch.pred), ref::to_double(batch.prev),
+                   batch.mask.empty() ? nullptr : &mask, radius,
+                   batch.sigma.empty() ? nullptr : &sigma, with_margin);
+}
+
+// A batch whose every pixel is at least `margin` from a kink, so float and double agree on the
+// branch everywhere and the gradients can be compared element by element.
+Batch batch_away_from_kinks(const Case& k, double margin, uint32_t first_seed) {
+  for (uint32_t seed = first_seed; seed < first_seed + 200; ++seed) {
+    Batch b = make_batch(k, seed);
+    if (reference(k, b, true).margin > margin) return b;
+  }
+  ADD_FAILURE() << "no batch away from kinks found";
+  return make_batch(k, first_seed);
+}
+
+class LossVsReference : public ::testing::TestWithParam<Case> {};
+
+TEST_P(LossVsReference, ValueTermsAndGradientMatch) {
+  const Case k = GetParam();
+  const Batch batch = batch_away_from_kinks(k, 2e-5, 100);
+  const Result r = run(k, batch);
+  const auto expect = reference(k, batch);
+  EXPECT_NEAR(r.loss, expect.loss, 1e-5 * std::fabs(expect.loss) + 1e-12);
+  for (int64_t b = 0; b < k.dims.b; ++b) {
+    EXPECT_NEAR(r.emerge[b], expect.emerge[b], 1e-5 * std::fabs(expect.emerge[b]) + 1e-9) << b;
+    EXPECT_NEAR(r.vanish[b], expect.vanish[b], 1e-5 * std::fabs(expect.vanish[b]) + 1e-9) << b;
+  }
+  double scale = 0.0;
+  for (double g : expect.grad)
+    scale = std::max(scale, std::fabs(g));
+  // A 1x1 plane has no edges (replicate padding), so no gradient; every other case has one.
+  if (k.dims.plane() > 1) {
+    ASSERT_GT(scale, 0.0) << "the case should have a gradient";
+  }
+  for (size_t q = 0; q < expect.grad.size(); ++q) {
+    ASSERT_NEAR(r.grad[q], expect.grad[q], 1e-5 * scale) << "element " << q;
+  }
+}
+
+TEST_P(LossVsReference, ValueAloneEqualsValueWithGradient) {
+  const Case k = GetParam();
+  const Batch batch = make_batch(k, 7);
+  const Result with = run(k, batch), without = run(k, batch, lol::Layout::nchw, 0, false);
+  EXPECT_EQ(with.loss, without.loss);
+  EXPECT_EQ(with.emerge, without.emerge);
+  EXPECT_EQ(with.vanish, without.vanish);
+}
+
+TEST_P(LossVsReference, LayoutsAgreeBitwise) {
+  const Case k = GetParam();
+  const Batch batch = make_batch(k, 8);
+  const Result a = run(k, batch, lol::Layout::nchw), b = run(k, batch, lol::Layout::nhwc);
+  EXPECT_EQ(a.loss, b.loss);
+  EXPECT_EQ(a.emerge, b.emerge);
+  EXPECT_EQ(a.vanish, b.vanish);
+  EXPECT_EQ(0, std::memcmp(a.grad.data(), b.grad.data(), a.grad.size() * sizeof(float)));
+}
+
+TEST_P(LossVsReference, BitwiseIdenticalForEveryThreadCountAndRun) {
+  const Case k = GetParam();
+  const Batch batch = make_batch(k, 9);
+  const Result one = run(k, batch, lol::Layout::nchw, 1);
+  for (int32_t threads : {1, 2, 3, 8, 0}) {
+    for (int repeat = 0; repeat < 2; ++repeat) {
+      const Result other = run(k, batch, lol::Layout::nchw, threads);
+      EXPECT_EQ(0, std::memcmp(&one.loss, &other.loss, sizeof(float))) << threads;
+      EXPECT_EQ(one.emerge, other.emerge);
+      EXPECT_EQ(one.vanish, other.vanish);
+      EXPECT_EQ(0, std::memcmp(one.grad.data(), other.grad.data(), one.grad.size() * sizeof(float)))
+          << threads << " threads";
+    }
+  }
+}
+
+Case make_case(ref::Dims d, std::vector<int32_t> radius) {
+  Case k;
+  k.dims = d;
+  k.radius = std::move(radius);
+  return k;
+}
+
+std::vector<Case> cases() {
+  std::vector<Case> all;
+  all.push_back(make_case({2, 3, 16, 17}, {1, 2}));
+  Case k = make_case({3, 2, 13, 11}, {0, 4, 20});  // r = 0 and r >= max(H, W)
+  k.kappa = 0.3f;
+  all.push_back(k);
+  k = make_case({2, 1, 12, 15}, {2, 3});
+  k.central = true;
+  k.sum = true;
+  all.push_back(k);
+  k = make_case({4, 2, 14, 9}, {1, 2, 5, 2});  // van Herk rows and columns at r = 5
+  k.masked = true;
+  k.gated = true;
+  all.push_back(k);
+  k = make_case({1, 3, 63, 65}, {3});
+  k.threshold = 0.1f;
+  all.push_back(k);
+  k = make_case({2, 1, 1, 7}, {1, 2});
+  all.push_back(k);
+  k = make_case({2, 2, 1, 1}, {0, 3});
+  all.push_back(k);
+  return all;
+}
+
+INSTANTIATE_TEST_SUITE_P(Options, LossVsReference, ::testing::ValuesIn(cases()));
+
+// The gradient against central differences of the double reference, in double, at coordinates
+// where no pixel changes its piece (E's regime, the arg-max, the cone's saturation) between
+// x - h and x + h.
+void check_finite_differences(const Case& k, uint32_t seed) {
+  const Batch batch = make_batch(k, seed);
+  const Result r = run(k, batch);
+  const auto base = reference(k, batch);
+  double scale = 0.0;
+  for (double g : base.grad)
+    scale = std::max(scale, std::fabs(g));
+  std::vector<size_t> coords;
+  for (size_t q = 0; q < base.grad.size(); ++q) {
+    if (base.grad[q] != 0.0) coords.push_back(q);
+  }
+  std::mt19937 rng(seed);
+  std::shuffle(coords.begin(), coords.end(), rng);
+  coords.resize(std::min<size_t>(coords.size(), 150));
+  coords.push_back(0);  // and a few with zero gradient
+  coords.push_back(base.grad.size() / 2);
+  const double step = 1e-6;
+  int checked = 0;
+  for (size_t q : coords) {
+    Batch plus = batch, minus = batch;
+    // Perturb in double through the reference; the library saw the float batch.
+    auto pd = ref::to_double(batch.pred), md = ref::to_double(batch.pred);
+    pd[q] += step;
+    md[q] -= step;
+    const auto mask = ref::to_double(batch.mask), sigma = ref::to_double(batch.sigma);
+    std::vector<int64_t> radius(k.radius.begin(), k.radius.end());
+    auto eval = [&](const std::vector<double>& pred) {
+      return ref::loss(params_for(k), k.dims, pred, ref::to_double(batch.prev),
+                       batch.mask.empty() ? nullptr : &mask, radius,
+                       batch.sigma.empty() ? nullptr : &sigma);
+    };
+    const auto fp = eval(pd), fm = eval(md);
+    if (fp.signature != base.signature || fm.signature != base.signature) continue;
+    const double fd = (fp.loss - fm.loss) / (2 * step);
+    EXPECT_NEAR(r.grad[q], fd, 1e-3 * std::fabs(fd) + 2e-4 * scale) << "element " << q;
+    ++checked;
+  }
+  EXPECT_GT(checked, 40) << "too few smooth coordinates";
+}
+
+TEST(LossGradient, MatchesFiniteDifferencesSoftCone) {
+  Case k = make_case({2, 2, 12, 13}, {1, 2});
+  k.sum = true;
+  check_finite_differences(k, 31);
+}
+
+TEST(LossGradient, MatchesFiniteDifferencesSharpConeMaskGateCentral) {
+  Case k = make_case({3, 1, 11, 14}, {2, 4, 1});
+  k.kappa = 0.2f;
+  k.masked = true;
+  k.gated = true;
+  k.central = true;
+  check_finite_differences(k, 32);
+}
+
+TEST(LossGradient, MatchesFiniteDifferencesVanHerkRadius) {
+  Case k = make_case({1, 2, 20, 18}, {6});
+  k.kappa = 0.5f;
+  check_finite_differences(k, 33);
+}
+
+TEST(Loss, ReductionSumIsMeanTimesPlaneSize) {
+  Case k = make_case({2, 3, 10, 12}, {1, 2});
+  const Batch batch = make_batch(k, 3);
+  const Result mean = run(k, batch);
+  k.sum = true;
+  const Result sum = run(k, batch);
+  const double n = 3.0 * 10 * 12;
+  EXPECT_NEAR(sum.loss, mean.loss * n, 1e-5 * sum.loss);
+  for (size_t q = 0; q < sum.grad.size(); ++q) {
+    EXPECT_NEAR(sum.grad[q], mean.grad[q] * n, 1e-5 * std::fabs(sum.grad[q]) + 1e-9);
+  }
+}
+
+TEST(Loss, LambdaScalesValueAndGradientOnly) {
+  Case k = make_case({2, 2, 9, 9}, {1, 1});
+  const Batch batch = make_batch(k, 4);
+  lol::Options o = options_for(k);
+  std::vector<float> e1(2), e2(2), g1(k.dims.size()), g2(k.dims.size());
+  lol::LossInputs in;
+  in.pred = batch.pred.data();
+  in.prev = batch.prev.data();
+  in.radius = k.radius.data();
+  const lol::Shape s{2, 2, 9, 9, lol::Layout::nchw};
+  const float l1 = lol::loss(o, s, in, {e1.data(), nullptr, g1.data()});
+  o.lambda *= 4.0f;
+  const float l2 = lol::loss(o, s, in, {e2.data(), nullptr, g2.data()});
+  EXPECT_FLOAT_EQ(l2, 4.0f * l1);
+  EXPECT_EQ(e1, e2) << "emerge_b is reported without lambda";
+  for (size_t q = 0; q < g1.size(); ++q)
+    EXPECT_FLOAT_EQ(g2[q], 4.0f * g1[q]);
+}
+
+TEST(Loss, IdenticalFramesCostNothingWithSmallKappa) {
+  Case k = make_case({2, 3, 16, 16}, {0, 1});
+  k.kappa = 1e-3f;
+  Batch batch = make_batch(k, 5);
+  batch.pred = batch.prev;
+  const Result r = run(k, batch);
+  EXPECT_EQ(r.loss, 0.0f);
+  for (float g : r.grad)
+    EXPECT_EQ(g, 0.0f);
+}
+
+TEST(Loss, BadRadiusThrowsAndWritesNothing) {
+  Case k = make_case({2, 1, 5, 5}, {1, -2});
+  const Batch batch = make_batch(k, 6);
+  std::vector<float> grad(k.dims.size(), 9.0f), emerge(2, 9.0f);
+  lol::LossInputs in;
+  in.pred = batch.pred.data();
+  in.prev = batch.prev.data();
+  in.radius = k.radius.data();
+  try {
+    lol::loss({}, {2, 1, 5, 5, lol::Layout::nchw}, in, {emerge.data(), nullptr, grad.data()});
+    FAIL() << "expected lol::Error";
+  } catch (const lol::Error& e) {
+    EXPECT_EQ(e.status(), lol::Status::invalid_argument);
+    EXPECT_STREQ(e.what(), "lol::loss: radius[1] = -2, must be >= 0");
+  }
+  for (float v : grad)
+    EXPECT_EQ(v, 9.0f);
+  for (float v : emerge)
+    EXPECT_EQ(v, 9.0f);
+}
+
+}  // namespace

@@ -36,10 +36,10 @@ int guarded(const char* api, Body&& body) noexcept {
   } catch (const lol::Error& e) {
     return set_error(e.status(), e.what());
   } catch (const std::bad_alloc&) {
-    return set_error(lol::Status::out_of_memory,
-                     (std::string(api) + ": out of memory").c_str());
+    return set_error(lol::Status::out_of_memory, (std::string(api) + ": out of memory").c_str());
   } catch (const std::exception& e) {
-    return set_error(lol::Status::internal, (std::string(api) + ": internal error: " + e.what()).c_str());
+    return set_error(lol::Status::internal,
+                     (std::string(api) + ": internal error: " + e.what()).c_str());
   } catch (...) {
     return set_error(lol::Status::internal, (std::string(api) + ": internal error").c_str());
   }
@@ -108,11 +108,17 @@ const char* lol_status_string(int status) {
   return lol::status_string(static_cast<lol::Status>(status));
 }
 
-const char* lol_last_error(void) { return last_error.c_str(); }
+const char* lol_last_error(void) {
+  return last_error.c_str();
+}
 
-const char* lol_version_string(void) { return lol::version_string(); }
+const char* lol_version_string(void) {
+  return lol::version_string();
+}
 
-const char* lol_simd_target(void) { return lol::simd_target(); }
+const char* lol_simd_target(void) {
+  return lol::simd_target();
+}
 
 void lol_options_default(lol_options* options) {
   if (options == nullptr) return;
@@ -142,8 +148,8 @@ int lol_edges_backward(const lol_options* options, const lol_shape* shape, const
                        const float* grad_edges, float* grad_x) {
   constexpr const char* api = "lol_edges_backward";
   return guarded(api, [&] {
-    lol::detail::edges_backward(api, to_options(api, options), to_shape(api, shape), x,
-                                grad_edges, grad_x);
+    lol::detail::edges_backward(api, to_options(api, options), to_shape(api, shape), x, grad_edges,
+                                grad_x);
   });
 }
 

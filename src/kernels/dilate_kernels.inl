@@ -16,8 +16,10 @@ constexpr float kMinusInf = -__builtin_inff();
 // Row pass, direct: out[j] = max row[max(0, j-r) .. min(w-1, j+r)], 1 <= r <= kDirectMaxRadius.
 inline void dilate_row_direct(const float* row, int64_t w, int64_t r, float* out, float* argcol,
                               float* pad, float* offsets) noexcept {
-  for (int64_t k = 0; k < r; ++k) pad[k] = pad[r + w + k] = kMinusInf;
-  for (int64_t j = 0; j < w; ++j) pad[r + j] = row[j];
+  for (int64_t k = 0; k < r; ++k)
+    pad[k] = pad[r + w + k] = kMinusInf;
+  for (int64_t j = 0; j < w; ++j)
+    pad[r + j] = row[j];
   const int64_t span = 2 * r;
   const bool want_index = argcol != nullptr;
   for_each_lane(w, [&](auto ops, int64_t j) {
@@ -48,28 +50,39 @@ inline void dilate_row_van_herk(const float* row, int64_t w, int64_t r, float* o
   for (int64_t start = 0; start < w; start += k) {
     const int64_t end = min_i64(start + k, w) - 1;
     g[start] = row[start];
-    gi[start] = index_bits(start);
-    for (int64_t j = start + 1; j <= end; ++j) {
-      const bool greater = row[j] > g[j - 1];
-      g[j] = greater ? row[j] : g[j - 1];
-      gi[j] = greater ? index_bits(j) : gi[j - 1];
-    }
     h[end] = row[end];
-    hi[end] = index_bits(end);
-    for (int64_t j = end - 1; j >= start; --j) {
-      const bool at_least = row[j] >= h[j + 1];
-      h[j] = at_least ? row[j] : h[j + 1];
-      hi[j] = at_least ? index_bits(j) : hi[j + 1];
+    if (argcol) {
+      gi[start] = index_bits(start);
+      hi[end] = index_bits(end);
+      for (int64_t j = start + 1; j <= end; ++j) {
+        const bool greater = row[j] > g[j - 1];
+        g[j] = greater ? row[j] : g[j - 1];
+        gi[j] = greater ? index_bits(j) : gi[j - 1];
+      }
+      for (int64_t j = end - 1; j >= start; --j) {
+        const bool at_least = row[j] >= h[j + 1];
+        h[j] = at_least ? row[j] : h[j + 1];
+        hi[j] = at_least ? index_bits(j) : hi[j + 1];
+      }
+    } else {
+      // The same selections as above (max keeps its second operand on ties), branch-free.
+      for (int64_t j = start + 1; j <= end; ++j)
+        g[j] = ScalarOps::max(row[j], g[j - 1]);
+      for (int64_t j = end - 1; j >= start; --j)
+        h[j] = ScalarOps::max(h[j + 1], row[j]);
     }
   }
+  // Window [a, b], a = max(j - r, 0), b = min(j + r, w - 1). It lies in one block when a starts a
+  // block (then it is g[b]) or when it is clipped at the right inside the last block (then h[a]);
+  // otherwise it spans two blocks: max(h[a], g[b]), h winning ties (it holds the smaller indices).
+  // a % k is tracked incrementally: no division per pixel.
+  const int64_t last_block = ((w - 1) / k) * k;
+  int64_t a_mod = 0;
   for (int64_t j = 0; j < w; ++j) {
+    if (j - r > 0) a_mod = a_mod + 1 == k ? 0 : a_mod + 1;
     const int64_t a = max_i64(j - r, 0), b = min_i64(j + r, w - 1);
-    bool take_h;
-    if (a / k == b / k) {
-      take_h = a % k != 0;  // one block: [a, b] is g[b] from the block start, else h[a] to its end
-    } else {
-      take_h = h[a] >= g[b];
-    }
+    const bool one_block = a_mod == 0 || (b == w - 1 && a >= last_block);
+    const bool take_h = one_block ? a_mod != 0 : h[a] >= g[b];
     out[j] = take_h ? h[a] : g[b];
     if (argcol) argcol[j] = take_h ? hi[a] : gi[b];
   }
@@ -119,8 +132,8 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
         const auto greater = v > before;
         O::store(g + i * w + j, O::select(greater, v, before));
         if (want_index) {
-          O::store(gi + i * w + j, O::select(greater, O::set(index_bits(i)),
-                                             O::load(gi + (i - 1) * w + j)));
+          O::store(gi + i * w + j,
+                   O::select(greater, O::set(index_bits(i)), O::load(gi + (i - 1) * w + j)));
         }
       });
     }
@@ -131,8 +144,8 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
         const auto at_least = v >= after;
         O::store(h + i * w + j, O::select(at_least, v, after));
         if (want_index) {
-          O::store(hi + i * w + j, O::select(at_least, O::set(index_bits(i)),
-                                             O::load(hi + (i + 1) * w + j)));
+          O::store(hi + i * w + j,
+                   O::select(at_least, O::set(index_bits(i)), O::load(hi + (i + 1) * w + j)));
         }
       });
     }
@@ -146,9 +159,11 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
       const bool from_start = a % k == 0;
       const float* value = from_start ? g + b * w : h + a * w;
       const float* index = from_start ? gi + b * w : hi + a * w;
-      for (int64_t j = 0; j < w; ++j) out_row[j] = value[j];
+      for (int64_t j = 0; j < w; ++j)
+        out_row[j] = value[j];
       if (arg_row) {
-        for (int64_t j = 0; j < w; ++j) arg_row[j] = index[j];
+        for (int64_t j = 0; j < w; ++j)
+          arg_row[j] = index[j];
       }
       continue;
     }
@@ -176,9 +191,11 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
     float* t_row = t + i * w;
     float* col_row = argcol ? argcol + i * w : nullptr;
     if (rh == 0) {
-      for (int64_t j = 0; j < w; ++j) t_row[j] = row[j];
+      for (int64_t j = 0; j < w; ++j)
+        t_row[j] = row[j];
       if (col_row) {
-        for (int64_t j = 0; j < w; ++j) col_row[j] = index_bits(j);
+        for (int64_t j = 0; j < w; ++j)
+          col_row[j] = index_bits(j);
       }
     } else if (rh <= kDirectMaxRadius) {
       dilate_row_direct(row, w, rh, t_row, col_row, rows, rows + w + 2 * kDirectMaxRadius);
@@ -188,10 +205,12 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   }
   // Column pass.
   if (rv == 0) {
-    for (int64_t p = 0; p < h * w; ++p) out[p] = t[p];
+    for (int64_t p = 0; p < h * w; ++p)
+      out[p] = t[p];
     if (argrow) {
       for (int64_t i = 0; i < h; ++i) {
-        for (int64_t j = 0; j < w; ++j) argrow[i * w + j] = index_bits(i);
+        for (int64_t j = 0; j < w; ++j)
+          argrow[i * w + j] = index_bits(i);
       }
     }
   } else if (rv <= kDirectMaxRadius) {

@@ -38,15 +38,15 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
       const auto gx = central ? (s_right - s_left) * half : s_right - s_left;
       const auto gy = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
       const auto norm = O::sqrt(gx * gx + gy * gy);
-      const auto u = norm * O::set(p.inv_full);
+      const auto u = norm / O::set(p.full);
       const auto t = O::set(p.threshold);
-      const auto ramp = (u - t) * O::set(p.inv_ramp);
+      const auto ramp = (u - t) / O::set(p.ramp_width);
       O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
       if (gxq_row) {
         // On the ramp norm > 0 (u > t >= 0); off it the division's value is discarded.
         const auto on_ramp = O::both(u > t, u < O::set(1.0f));
-        const auto q = O::select(on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm, O::set(1.0f)),
-                                 O::set(0.0f));
+        const auto q = O::select(
+            on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm, O::set(1.0f)), O::set(0.0f));
         O::store(gxq_row + j, gx * q);
         O::store(gyq_row + j, gy * q);
       }
@@ -60,12 +60,13 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
 inline void edges_backward_plane(const EdgeParams& p, const float* g, const float* gxq,
                                  const float* gyq, int64_t h, int64_t w, float scale, float* grad,
                                  float* scratch) noexcept {
-  float* as_ = scratch;     // h * w: dL/ds
-  float* bd = as_ + h * w;  // h * w: dL/dd
-  float* a = bd + h * w;    // w + 2: a[1 + j] = g * gxq, zero at both ends
-  float* b = a + (w + 2);   // w + 2: b[1 + j] = g * gyq
+  float* as_ = scratch;       // h * w: dL/ds
+  float* bd = as_ + h * w;    // h * w: dL/dd
+  float* a = bd + h * w;      // w + 2: a[1 + j] = g * gxq, zero at both ends
+  float* b = a + (w + 2);     // w + 2: b[1 + j] = g * gyq
   float* zero = b + (w + 2);  // w + 2 zeros: the rows outside the plane
-  for (int64_t j = 0; j < w + 2; ++j) zero[j] = 0.0f;
+  for (int64_t j = 0; j < w + 2; ++j)
+    zero[j] = 0.0f;
   a[0] = a[w + 1] = b[0] = b[w + 1] = 0.0f;
   const bool central = p.central;
 

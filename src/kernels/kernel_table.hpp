@@ -12,9 +12,11 @@ namespace lol::kernels {
 struct EdgeParams {
   bool central = false;       // central differences instead of Sobel
   float threshold = 0.05f;    // t
-  float inv_ramp = 1.0f;      // 1 / (1 - t)
-  float inv_full = 0.125f;    // 1 / g_full
-  float ramp_scale = 0.125f;  // inv_ramp * inv_full: dE/dn on the ramp, n = sqrt(gx^2 + gy^2)
+  float ramp_width = 0.95f;   // 1 - t
+  float full = 8.0f;          // g_full, the response to a full-range step
+  float ramp_scale = 0.125f;  // 1 / ((1 - t) g_full): dE/dn on the ramp, n = sqrt(gx^2 + gy^2)
+  // u and E are computed with true divisions, so that a full-range step gives u = 1 and E = 1
+  // exactly (n / g_full and (u - t) / (1 - t) of equal operands).
 };
 
 // Radii up to this use the direct window scan; larger ones van Herk / Gil-Werman (3 compares per
@@ -22,7 +24,9 @@ struct EdgeParams {
 inline constexpr int64_t kDirectMaxRadius = 3;
 
 // Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
-inline int64_t edges_scratch(int64_t width) { return 2 * (width + 2); }
+inline int64_t edges_scratch(int64_t width) {
+  return 2 * (width + 2);
+}
 inline int64_t edges_backward_scratch(int64_t height, int64_t width) {
   return 2 * height * width + 3 * (width + 2);
 }
@@ -59,7 +63,7 @@ struct KernelTable {
   // the emerge term) and d_pred is overwritten with -E_prev * M * P'(d_pred) (dL/dDilate(E_pred)
   // of the vanish term). mask may be null (all ones).
   LossSums (*loss_terms)(const float* e_pred, const float* e_prev, const float* d_prev,
-                         float* d_pred, const float* mask, int64_t count, float inv_kappa,
+                         float* d_pred, const float* mask, int64_t count, float kappa,
                          float* g) noexcept;
 };
 

@@ -41,7 +41,8 @@ struct VectorOps {
     alignas(64) float lanes[F::size];
     a.store_aligned(lanes);
     float total = 0.0f;
-    for (float lane : lanes) total += lane;
+    for (float lane : lanes)
+      total += lane;
     return total;
   }
 };
@@ -63,10 +64,16 @@ template <class Body>
 inline void for_each_lane(int64_t n, Body&& body) noexcept {
   int64_t j = 0;
   if constexpr (V::width > 1) {
-    for (; j + V::width <= n; j += V::width) body(V{}, j);
+    for (; j + V::width <= n; j += V::width)
+      body(V{}, j);
   }
-  for (; j < n; ++j) body(ScalarOps{}, j);
+  for (; j < n; ++j)
+    body(ScalarOps{}, j);
 }
 
-inline int64_t min_i64(int64_t a, int64_t b) noexcept { return a < b ? a : b; }
-inline int64_t max_i64(int64_t a, int64_t b) noexcept { return a > b ? a : b; }
+inline int64_t min_i64(int64_t a, int64_t b) noexcept {
+  return a < b ? a : b;
+}
+inline int64_t max_i64(int64_t a, int64_t b) noexcept {
+  return a > b ? a : b;
+}

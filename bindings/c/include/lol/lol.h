@@ -31,10 +31,10 @@ extern "C" {
 /* Status codes. The values are pinned and never change meaning. */
 #define LOL_OK 0
 #define LOL_ERR_INVALID_ARGUMENT 1 /* a null pointer, an option or a value out of its range */
-#define LOL_ERR_SHAPE 2            /* a size that is not positive, or sizes whose product overflows */
-#define LOL_ERR_NONFINITE 3        /* NaN or Inf in an input while check_finite = 1 */
-#define LOL_ERR_OUT_OF_MEMORY 4    /* the workspace could not be allocated */
-#define LOL_ERR_INTERNAL 5         /* a bug in lol: please report it with the message */
+#define LOL_ERR_SHAPE 2         /* a size that is not positive, or sizes whose product overflows */
+#define LOL_ERR_NONFINITE 3     /* NaN or Inf in an input while check_finite = 1 */
+#define LOL_ERR_OUT_OF_MEMORY 4 /* the workspace could not be allocated */
+#define LOL_ERR_INTERNAL 5      /* a bug in lol: please report it with the message */
 
 #define LOL_LAYOUT_NCHW 0
 #define LOL_LAYOUT_NHWC 1
@@ -66,8 +66,8 @@ typedef struct lol_shape {
 } lol_shape;
 
 typedef struct lol_options {
-  uint32_t struct_size;      /* sizeof(lol_options); lets the struct grow without breaking callers */
-  float value_lo, value_hi;  /* the frames' value range, lo < hi, both finite: -1, 1 */
+  uint32_t struct_size;     /* sizeof(lol_options); lets the struct grow without breaking callers */
+  float value_lo, value_hi; /* the frames' value range, lo < hi, both finite: -1, 1 */
   int32_t gradient_operator; /* LOL_GRADIENT_SOBEL = 0 (default), LOL_GRADIENT_CENTRAL = 1 */
   float edge_threshold;      /* dead zone t in [0, 1): 0.05 */
   float cone_sharpness;      /* kappa in (0, 1]: 1.0 (the paper's formula) */
@@ -75,7 +75,7 @@ typedef struct lol_options {
   float lambda;              /* >= 0, finite: 0.01 */
   int32_t reduction;         /* LOL_REDUCTION_MEAN = 0 (default), LOL_REDUCTION_SUM = 1 */
   int32_t num_threads;       /* >= 0; 0 = all cores (default), 1 = calling thread only */
-  int32_t check_finite;      /* 1 = reject NaN/Inf inputs with LOL_ERR_NONFINITE (default), 0 = skip */
+  int32_t check_finite; /* 1 = reject NaN/Inf inputs with LOL_ERR_NONFINITE (default), 0 = skip */
 } lol_options;
 
 /* Fills *options with the defaults above. A NULL options pointer passed to any function below

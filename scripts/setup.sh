@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package lol's build, tests, benchmarks and examples need.
+# Idempotent: when all are present it installs nothing and needs no network.
+set -euo pipefail
+
+packages=(
+  cmake ninja-build g++ clang-14 clang-format   # toolchain: g++ 12 and clang 14 both build lol
+  libxsimd-dev xtl-dev xtensor-dev            # kernels (xsimd 8.1), the C++ N-d adaptors (xtensor 0.24)
+  libgtest-dev libgmock-dev                   # tests
+  libbenchmark-dev                            # benchmarks
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" ||
+    missing+=("$package")
+done
+
+if ((${#missing[@]} == 0)); then
+  exit 0
+fi
+
+echo "setup: installing ${missing[*]}"
+if [[ $(id -u) -ne 0 ]]; then
+  sudo=sudo
+else
+  sudo=
+fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
