@@ -65,6 +65,12 @@ void require(bool ok, const char* api, const char* name, double value, const cha
     fail(Status::invalid_argument, api, std::string(name) + " = " + show(value) + ", " + rule);
   }
 }
+void require_int(bool ok, const char* api, const char* name, int64_t value, const char* rule) {
+  if (!ok) {
+    fail(Status::invalid_argument, api,
+         std::string(name) + " = " + std::to_string(value) + ", " + rule);
+  }
+}
 }  // namespace
 
 void check_options(const char* api, const Options& o) {
@@ -80,8 +86,8 @@ void check_options(const char* api, const Options& o) {
   require(range * 4.0 < std::numeric_limits<float>::max() && range >= 1e-30, api,
           "options.value_hi - options.value_lo", range, "must be in [1e-30, 8e37]");
   const auto op = static_cast<int32_t>(o.gradient_operator);
-  require(op == 0 || op == 1, api, "options.gradient_operator", op,
-          "must be 0 (Sobel) or 1 (central)");
+  require_int(op == 0 || op == 1, api, "options.gradient_operator", op,
+              "must be 0 (Sobel) or 1 (central)");
   require(o.edge_threshold >= 0.0f && o.edge_threshold < 1.0f, api, "options.edge_threshold",
           o.edge_threshold, "must be in [0, 1)");
   require(o.cone_sharpness > 0.0f && o.cone_sharpness <= 1.0f, api, "options.cone_sharpness",
@@ -91,10 +97,10 @@ void check_options(const char* api, const Options& o) {
   require(std::isfinite(o.lambda) && o.lambda >= 0.0f, api, "options.lambda", o.lambda,
           "must be finite and >= 0");
   const auto reduction = static_cast<int32_t>(o.reduction);
-  require(reduction == 0 || reduction == 1, api, "options.reduction", reduction,
-          "must be 0 (mean) or 1 (sum)");
-  require(o.num_threads >= 0, api, "options.num_threads", o.num_threads,
-          "must be >= 0 (0 = all cores)");
+  require_int(reduction == 0 || reduction == 1, api, "options.reduction", reduction,
+              "must be 0 (mean) or 1 (sum)");
+  require_int(o.num_threads >= 0, api, "options.num_threads", o.num_threads,
+              "must be >= 0 (0 = all cores)");
 }
 
 void check_not_null(const char* api, const void* pointer, const char* name) {

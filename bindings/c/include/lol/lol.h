@@ -23,6 +23,7 @@
 #include <stdint.h>
 
 #include "lol/export.h"
+#include "lol/version.h" /* LOL_VERSION_MAJOR/MINOR/PATCH: compare with lol_version_string() */
 
 #ifdef __cplusplus
 extern "C" {
