@@ -41,8 +41,8 @@ Batch make_batch(const Case& k, uint32_t seed) {
     ref::draw_sprites(sprites, d.c, d.h, d.w, 0, 0, 0.0, 0.01, rng, prev.data() + off);
     auto moved = sprites;
     moved.push_back(ref::random_sprites(rng, 1, d.c, d.h, d.w)[0]);  // a spawn
-    ref::draw_sprites(moved, d.c, d.h, d.w, shift(rng), shift(rng), 0.0, 0.01, rng,
-                      pred.data() + off);
+    const int64_t dy = shift(rng), dx = shift(rng);  // sequenced: same data for every compiler
+    ref::draw_sprites(moved, d.c, d.h, d.w, dy, dx, 0.0, 0.01, rng, pred.data() + off);
   }
   Batch batch{ref::to_float(pred), ref::to_float(prev), {}, {}};
   if (k.masked) {
@@ -128,11 +128,17 @@ ref::LossResult reference(const Case& k, const Batch& batch, bool with_margin = 
 }
 
 // A batch whose every pixel is at least `margin` from a kink, so float and double agree on the
-// branch everywhere and the gradients can be compared element by element.
+// branch everywhere and the gradients can be compared element by element, and which has a
+// gradient to compare.
 Batch batch_away_from_kinks(const Case& k, double margin, uint32_t first_seed) {
   for (uint32_t seed = first_seed; seed < first_seed + 200; ++seed) {
     Batch b = make_batch(k, seed);
-    if (reference(k, b, true).margin > margin) return b;
+    const auto expect = reference(k, b, true);
+    // A 1x1 plane has no edges (replicate padding) and so no gradient; others must have one.
+    const bool has_gradient =
+        k.dims.plane() == 1 ||
+        std::any_of(expect.grad.begin(), expect.grad.end(), [](double g) { return g != 0.0; });
+    if (expect.margin > margin && has_gradient) return b;
   }
   ADD_FAILURE() << "no batch away from kinks found";
   return make_batch(k, first_seed);

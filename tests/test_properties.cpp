@@ -84,7 +84,8 @@ TEST(Property1, ZeroSetIsTheFinitePropagationSet) {
       ref::draw_sprites(sprites, f.c, f.h, f.w, 0, 0, 0.0, 0.0, rng,
                         prev.data() + s * f.c * f.plane());
       if (coin(rng)) sprites.push_back({1, 1, 3, 3, std::vector<double>(f.c, 0.9)});  // spawn
-      ref::draw_sprites(sprites, f.c, f.h, f.w, shift(rng), shift(rng), 0.0, 0.0, rng,
+      const int dy = shift(rng), dx = shift(rng);  // sequenced: same data for every compiler
+      ref::draw_sprites(sprites, f.c, f.h, f.w, dy, dx, 0.0, 0.0, rng,
                         pred.data() + s * f.c * f.plane());
       radius[s] = rad(rng);
     }
