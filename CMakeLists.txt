@@ -73,8 +73,13 @@ add_library(lol ${lol_library_type}
   src/dispatch.cpp
   src/edges.cpp
   src/error.cpp
+  src/light_cone.cpp
   src/loss.cpp
   src/parallel.cpp
+  src/pipeline.cpp
+  src/static_mask.cpp
+  src/transition.cpp
+  src/workspace.cpp
   bindings/c/lol_c.cpp
   ${lol_kernel_objects})
 add_library(lol::lol ALIAS lol)

@@ -96,5 +96,3 @@ BENCHMARK(BM_Loss)
     ->UseRealTime();
 
 }  // namespace
-
-BENCHMARK_MAIN();

@@ -9,3 +9,8 @@ lol_own_code(lol_c_example)
 add_executable(lol_synthetic_pair synthetic_pair.cpp)
 target_link_libraries(lol_synthetic_pair PRIVATE lol::lol)
 lol_own_code(lol_synthetic_pair)
+
+# The estimator pipeline on a synthetic game with a HUD: the static mask, r_t, the dataset radius.
+add_executable(lol_estimate_light_cones estimate_light_cones.cpp)
+target_link_libraries(lol_estimate_light_cones PRIVATE lol::lol)
+lol_own_code(lol_estimate_light_cones)

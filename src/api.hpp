@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "kernels/kernel_table.hpp"
+#include "lol/light_cone.hpp"
 #include "lol/loss.hpp"
 #include "lol/types.hpp"
 
@@ -24,6 +25,14 @@ void dilate_backward(const char* api, const Shape& shape, const float* a, int32_
 float loss(const char* api, const Options& options, const Shape& shape, const LossInputs& inputs,
            const LossOutputs& outputs, const float* loss_slot = nullptr);
 
+void light_cone_radius(const char* api, const Options& options, const RadiusOptions& radius_options,
+                       const Shape& shape, const float* prev, const float* next, const float* mask,
+                       int32_t* radius);
+void check_radius_options(const char* api, const RadiusOptions& options);
+// Mask values in [0, 1] (and finite when `finite`); a null mask passes.
+void check_mask_values(const char* api, const float* mask, int64_t n, bool finite);
+// The cap of the radius: max_radius, or max(H, W) for -1.
+int32_t radius_cap(const RadiusOptions& options, int64_t height, int64_t width);
 // grad[arg-max of window q] += seed[q] for every q of an (H, W) plane, q in row-major order,
 // with the arg-max recorded by KernelTable::dilate. Zero seeds are skipped.
 void route_to_argmax(const float* seed, const float* argcol, const float* argrow, int64_t height,

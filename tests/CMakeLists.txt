@@ -4,11 +4,14 @@ add_executable(lol_tests
   test_c_api.cpp
   test_dilate.cpp
   test_edges.cpp
+  test_light_cone.cpp
   test_loss.cpp
+  test_pipeline.cpp
   test_properties.cpp
   test_simd.cpp
+  test_static_mask.cpp
   test_xtensor.cpp)
-target_include_directories(lol_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(lol_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(lol_tests PRIVATE lol::lol lol::xtensor GTest::gtest GTest::gtest_main)
 lol_own_code(lol_tests)
 
@@ -43,3 +46,4 @@ endforeach()
 # The C99 example: the header stays valid C, and a C caller links and runs.
 add_test(NAME c_example COMMAND lol_c_example)
 add_test(NAME synthetic_pair_example COMMAND lol_synthetic_pair)
+add_test(NAME estimate_light_cones_example COMMAND lol_estimate_light_cones)

@@ -9,8 +9,11 @@
 #include <string>
 
 #include "../../src/api.hpp"
+#include "../../src/check.hpp"
 #include "lol/error.hpp"
+#include "lol/light_cone.hpp"
 #include "lol/simd.hpp"
+#include "lol/static_mask.hpp"
 #include "lol/version.hpp"
 
 namespace {
@@ -99,7 +102,57 @@ lol::Options to_options(const char* api, const lol_options* options) {
   return o;
 }
 
+lol::RadiusOptions to_radius_options(const char* api, const lol_radius_options* options) {
+  lol::RadiusOptions o;
+  if (options == nullptr) return o;
+  if (options->struct_size != sizeof(lol_radius_options)) {
+    invalid(api, "radius_options->struct_size = " + std::to_string(options->struct_size) +
+                     ", must be sizeof(lol_radius_options) = " +
+                     std::to_string(sizeof(lol_radius_options)) +
+                     " (call lol_radius_options_default first)");
+  }
+  if (options->symmetric != 0 && options->symmetric != 1) {
+    invalid(api, "radius_options->symmetric = " + std::to_string(options->symmetric) +
+                     ", must be 0 or 1");
+  }
+  o.quantile = options->quantile;
+  o.mask_threshold = options->mask_threshold;
+  o.symmetric = options->symmetric != 0;
+  o.max_radius = options->max_radius;
+  return o;
+}
+
+lol::MaskOptions to_mask_options(const char* api, const lol_mask_options* options) {
+  lol::MaskOptions o;
+  if (options == nullptr) return o;
+  if (options->struct_size != sizeof(lol_mask_options)) {
+    invalid(api,
+            "mask_options->struct_size = " + std::to_string(options->struct_size) +
+                ", must be sizeof(lol_mask_options) = " + std::to_string(sizeof(lol_mask_options)) +
+                " (call lol_mask_options_default first)");
+  }
+  o.reference_radius = options->reference_radius;
+  o.reference_quantile = options->reference_quantile;
+  o.rate_lo = options->rate_lo;
+  o.rate_hi = options->rate_hi;
+  o.min_value = options->min_value;
+  o.min_count = options->min_count;
+  return o;
+}
+
+void require_handle(const char* api, const void* handle, const char* name) {
+  if (handle == nullptr) invalid(api, std::string(name) + " is null");
+}
+
 }  // namespace
+
+struct lol_radius_histogram {
+  lol::RadiusHistogram impl;
+};
+
+struct lol_mask_estimator {
+  lol::MaskEstimator impl;
+};
 
 extern "C" {
 
@@ -187,6 +240,167 @@ int lol_loss(const lol_options* options, const lol_shape* shape, const float* pr
     // `loss` is checked against the other buffers too, so it is written only after success.
     const float value = lol::detail::loss(api, o, s, in, out, loss);
     *loss = value;
+  });
+}
+
+void lol_radius_options_default(lol_radius_options* options) {
+  if (options == nullptr) return;
+  const lol::RadiusOptions d;
+  std::memset(options, 0, sizeof *options);
+  options->struct_size = sizeof(lol_radius_options);
+  options->quantile = d.quantile;
+  options->mask_threshold = d.mask_threshold;
+  options->symmetric = d.symmetric ? 1 : 0;
+  options->max_radius = d.max_radius;
+}
+
+int lol_light_cone_radius(const lol_options* options, const lol_radius_options* radius_options,
+                          const lol_shape* shape, const float* prev, const float* next,
+                          const float* mask, int32_t* radius) {
+  constexpr const char* api = "lol_light_cone_radius";
+  return guarded(api, [&] {
+    lol::detail::light_cone_radius(api, to_options(api, options),
+                                   to_radius_options(api, radius_options), to_shape(api, shape),
+                                   prev, next, mask, radius);
+  });
+}
+
+int lol_radius_histogram_create(lol_radius_histogram** out) {
+  constexpr const char* api = "lol_radius_histogram_create";
+  return guarded(api, [&] {
+    require_handle(api, out, "out");
+    *out = new lol_radius_histogram{};
+  });
+}
+
+void lol_radius_histogram_destroy(lol_radius_histogram* histogram) {
+  delete histogram;
+}
+
+int lol_radius_histogram_add(lol_radius_histogram* histogram, const int32_t* radii, int64_t count) {
+  constexpr const char* api = "lol_radius_histogram_add";
+  return guarded(api, [&] {
+    require_handle(api, histogram, "histogram");
+    if (count < 0) invalid(api, "count = " + std::to_string(count) + ", must be >= 0");
+    if (count > 0) require_handle(api, radii, "radii");
+    lol::RadiusHistogram staged = histogram->impl;  // all or nothing
+    staged.add(radii, count);
+    histogram->impl = std::move(staged);
+  });
+}
+
+int lol_radius_histogram_merge(lol_radius_histogram* into, const lol_radius_histogram* from) {
+  constexpr const char* api = "lol_radius_histogram_merge";
+  return guarded(api, [&] {
+    require_handle(api, into, "into");
+    require_handle(api, from, "from");
+    if (into == from) invalid(api, "into and from are the same histogram");
+    into->impl.merge(from->impl);
+  });
+}
+
+int lol_radius_histogram_quantile(const lol_radius_histogram* histogram, float q, int32_t* radius) {
+  constexpr const char* api = "lol_radius_histogram_quantile";
+  return guarded(api, [&] {
+    require_handle(api, histogram, "histogram");
+    require_handle(api, radius, "radius");
+    if (!(q > 0.0f && q <= 1.0f)) {
+      invalid(api, "q = " + lol::detail::show(q) + ", must be in (0, 1]");
+    }
+    *radius = histogram->impl.quantile(q);
+  });
+}
+
+int lol_radius_histogram_total(const lol_radius_histogram* histogram, int64_t* total) {
+  constexpr const char* api = "lol_radius_histogram_total";
+  return guarded(api, [&] {
+    require_handle(api, histogram, "histogram");
+    require_handle(api, total, "total");
+    *total = histogram->impl.total();
+  });
+}
+
+void lol_mask_options_default(lol_mask_options* options) {
+  if (options == nullptr) return;
+  const lol::MaskOptions d;
+  std::memset(options, 0, sizeof *options);
+  options->struct_size = sizeof(lol_mask_options);
+  options->reference_radius = d.reference_radius;
+  options->reference_quantile = d.reference_quantile;
+  options->rate_lo = d.rate_lo;
+  options->rate_hi = d.rate_hi;
+  options->min_value = d.min_value;
+  options->min_count = d.min_count;
+}
+
+int lol_mask_estimator_create(const lol_mask_options* options, int64_t height, int64_t width,
+                              lol_mask_estimator** out) {
+  constexpr const char* api = "lol_mask_estimator_create";
+  return guarded(api, [&] {
+    require_handle(api, out, "out");
+    lol::MaskEstimator estimator(to_mask_options(api, options), height, width);
+    *out = new lol_mask_estimator{std::move(estimator)};
+  });
+}
+
+void lol_mask_estimator_destroy(lol_mask_estimator* estimator) {
+  delete estimator;
+}
+
+int lol_mask_estimator_add(lol_mask_estimator* estimator, const lol_options* options,
+                           const lol_shape* shape, const float* prev, const float* next) {
+  constexpr const char* api = "lol_mask_estimator_add";
+  return guarded(api, [&] {
+    require_handle(api, estimator, "estimator");
+    estimator->impl.add(to_options(api, options), to_shape(api, shape), prev, next);
+  });
+}
+
+int lol_mask_estimator_merge(lol_mask_estimator* into, const lol_mask_estimator* from) {
+  constexpr const char* api = "lol_mask_estimator_merge";
+  return guarded(api, [&] {
+    require_handle(api, into, "into");
+    require_handle(api, from, "from");
+    into->impl.merge(from->impl);
+  });
+}
+
+int lol_mask_estimator_save(const lol_mask_estimator* estimator, void* buffer, size_t capacity,
+                            size_t* size) {
+  constexpr const char* api = "lol_mask_estimator_save";
+  return guarded(api, [&] {
+    require_handle(api, estimator, "estimator");
+    require_handle(api, size, "size");
+    const std::vector<uint8_t> bytes = estimator->impl.save();
+    if (buffer != nullptr && capacity < bytes.size()) {
+      invalid(api, "capacity = " + std::to_string(capacity) + ", the estimator needs " +
+                       std::to_string(bytes.size()) + " bytes");
+    }
+    if (buffer != nullptr) std::memcpy(buffer, bytes.data(), bytes.size());
+    *size = bytes.size();
+  });
+}
+
+int lol_mask_estimator_load(const void* buffer, size_t size, lol_mask_estimator** out) {
+  constexpr const char* api = "lol_mask_estimator_load";
+  return guarded(api, [&] {
+    require_handle(api, out, "out");
+    require_handle(api, buffer, "buffer");
+    lol::MaskEstimator estimator = lol::MaskEstimator::load(buffer, size);
+    *out = new lol_mask_estimator{std::move(estimator)};
+  });
+}
+
+int lol_mask_estimator_finalize(const lol_mask_estimator* estimator, float* mask,
+                                int32_t* reference_radius) {
+  constexpr const char* api = "lol_mask_estimator_finalize";
+  return guarded(api, [&] {
+    require_handle(api, estimator, "estimator");
+    require_handle(api, mask, "mask");
+    int32_t r = 0;
+    const std::vector<float> m = estimator->impl.finalize(&r);
+    std::memcpy(mask, m.data(), m.size() * sizeof(float));
+    if (reference_radius) *reference_radius = r;
   });
 }
 

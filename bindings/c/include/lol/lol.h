@@ -117,6 +117,73 @@ LOL_API int lol_loss(const lol_options* options, const lol_shape* shape, const f
                      float* vanish,                        /* out: batch entries, or NULL */
                      float* grad_pred);                    /* out: like pred, or NULL */
 
+/* ---- Data-driven estimators: the light-cone radius and the static-source mask ---- */
+
+typedef struct lol_radius_options {
+  uint32_t struct_size; /* sizeof(lol_radius_options) */
+  float quantile;       /* q in (0, 1]: 1.0 = the exact maximum; q < 1 takes the ceil(q n)-th
+                           smallest of the n edge-pixel distances, ignoring the farthest */
+  float mask_threshold; /* in [0, 1]: 0.5; only pixels with M >= this are constrained */
+  int32_t symmetric;    /* 0 (default) or 1: also require the vanish-direction inclusion */
+  int32_t max_radius;   /* the cap, >= 0; -1 (default) = max(H, W) */
+} lol_radius_options;
+
+LOL_API void lol_radius_options_default(lol_radius_options* options);
+
+/* r_t per transition prev[b] -> next[b]: the smallest r with supp E(next) within
+ * Dilate_r(supp E(prev)) on the pixels where M >= mask_threshold, per channel, maximised over
+ * channels, exactly (one chessboard distance transform per plane). An empty supp E(prev) facing a
+ * non-empty target gives the cap; an empty target gives 0. The edge options come from `options`
+ * (NULL = defaults). mask: H*W, or NULL. radius: out, batch entries. */
+LOL_API int lol_light_cone_radius(const lol_options* options,
+                                  const lol_radius_options* radius_options, const lol_shape* shape,
+                                  const float* prev, const float* next, const float* mask,
+                                  int32_t* radius);
+
+/* A mergeable histogram of radii, for the dataset radius (a quantile of r_t). */
+typedef struct lol_radius_histogram lol_radius_histogram;
+LOL_API int lol_radius_histogram_create(lol_radius_histogram** out);
+LOL_API void lol_radius_histogram_destroy(lol_radius_histogram* histogram); /* NULL is fine */
+LOL_API int lol_radius_histogram_add(lol_radius_histogram* histogram, const int32_t* radii,
+                                     int64_t count); /* radii >= 0; count >= 0 */
+LOL_API int lol_radius_histogram_merge(lol_radius_histogram* into,
+                                       const lol_radius_histogram* from);
+/* The smallest r with at least ceil(q * total) radii <= r (0 when empty); q in (0, 1]. */
+LOL_API int lol_radius_histogram_quantile(const lol_radius_histogram* histogram, float q,
+                                          int32_t* radius);
+LOL_API int lol_radius_histogram_total(const lol_radius_histogram* histogram, int64_t* total);
+
+/* The static-mask accumulator: counts per pixel of edge events and violations. */
+typedef struct lol_mask_estimator lol_mask_estimator;
+typedef struct lol_mask_options {
+  uint32_t struct_size;     /* sizeof(lol_mask_options) */
+  int32_t reference_radius; /* r_ref >= 0; -1 (default) = chosen at finalize from the data seen */
+  float reference_quantile; /* (0, 1]: quantile of the per-transition radii for r_ref = -1 (0.9) */
+  float rate_lo, rate_hi;   /* 0 <= rho_lo < rho_hi <= 1: 0.02, 0.15 */
+  float min_value;          /* m_min in [0, 1]: 0 */
+  int64_t min_count;        /* >= 0: 8; pixels with fewer edge events keep M = 1 */
+} lol_mask_options;
+
+LOL_API void lol_mask_options_default(lol_mask_options* options);
+LOL_API int lol_mask_estimator_create(const lol_mask_options* options, int64_t height,
+                                      int64_t width, lol_mask_estimator** out);
+LOL_API void lol_mask_estimator_destroy(lol_mask_estimator* estimator); /* NULL is fine */
+/* Adds B transitions prev[b] -> next[b]; shape's height and width must be the estimator's. */
+LOL_API int lol_mask_estimator_add(lol_mask_estimator* estimator, const lol_options* options,
+                                   const lol_shape* shape, const float* prev, const float* next);
+/* Adds from's counts into into's; same size and options. */
+LOL_API int lol_mask_estimator_merge(lol_mask_estimator* into, const lol_mask_estimator* from);
+/* The versioned binary form. buffer NULL: *size = the bytes needed. Otherwise capacity must be at
+ * least that (else LOL_ERR_INVALID_ARGUMENT, nothing written) and *size = the bytes written. */
+LOL_API int lol_mask_estimator_save(const lol_mask_estimator* estimator, void* buffer,
+                                    size_t capacity, size_t* size);
+/* A truncated, corrupted or foreign buffer gives LOL_ERR_INVALID_ARGUMENT; it is never read past
+ * size bytes. */
+LOL_API int lol_mask_estimator_load(const void* buffer, size_t size, lol_mask_estimator** out);
+/* M (height * width, row-major) and the reference radius used (or NULL). */
+LOL_API int lol_mask_estimator_finalize(const lol_mask_estimator* estimator, float* mask,
+                                        int32_t* reference_radius);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

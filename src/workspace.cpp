@@ -1,0 +1,108 @@
+#include "workspace.hpp"
+
+#include <mutex>
+#include <new>
+#include <string>
+#include <thread>
+
+#include "check.hpp"
+
+namespace lol::detail {
+namespace {
+
+constexpr std::align_val_t kAlignment{64};
+
+// Free blocks, kept for the next call. Bounded, so that a one-off huge call does not pin memory
+// forever: beyond kMaxBlocks or kMaxBytes the largest-kept blocks are released.
+class Pool {
+ public:
+  Workspace::Block take(size_t bytes) {
+    {
+      const std::lock_guard<std::mutex> guard(lock_);
+      size_t best = free_.size();
+      for (size_t k = 0; k < free_.size(); ++k) {
+        if (free_[k].bytes >= bytes &&
+            (best == free_.size() || free_[k].bytes < free_[best].bytes)) {
+          best = k;
+        }
+      }
+      if (best != free_.size()) {
+        const Workspace::Block block = free_[best];
+        free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(best));
+        kept_ -= block.bytes;
+        return block;
+      }
+    }
+    void* data = ::operator new(bytes, kAlignment, std::nothrow);
+    return {data, data ? bytes : 0};
+  }
+
+  void give(const Workspace::Block& block) {
+    if (block.data == nullptr) return;
+    std::vector<Workspace::Block> release;
+    {
+      const std::lock_guard<std::mutex> guard(lock_);
+      free_.push_back(block);
+      kept_ += block.bytes;
+      while (free_.size() > kMaxBlocks || kept_ > kMaxBytes) {
+        size_t largest = 0;
+        for (size_t k = 1; k < free_.size(); ++k) {
+          if (free_[k].bytes > free_[largest].bytes) largest = k;
+        }
+        kept_ -= free_[largest].bytes;
+        release.push_back(free_[largest]);
+        free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(largest));
+      }
+    }
+    for (const auto& b : release)
+      ::operator delete(b.data, kAlignment);
+  }
+
+ private:
+  static constexpr size_t kMaxBlocks = 64;
+  static constexpr size_t kMaxBytes = size_t{512} << 20;
+  std::mutex lock_;
+  std::vector<Workspace::Block> free_;
+  size_t kept_ = 0;
+};
+
+Pool& pool() {
+  static Pool* instance = new Pool;  // never destroyed: usable from other statics' destructors
+  return *instance;
+}
+
+}  // namespace
+
+Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t> parts) {
+  double total = 0.0;
+  for (int64_t part : parts)
+    total += static_cast<double>(part);
+  // 2^58 slots is far beyond any machine; below it the byte count below cannot overflow.
+  auto fail_size = [&](double slots) {
+    fail(Status::out_of_memory, api,
+         "could not allocate a workspace of " + show(slots * 4.0) + " bytes");
+  };
+  if (total * workers > 0x1p58) fail_size(total * workers);
+  int64_t slots = 0;
+  for (int64_t part : parts)
+    slots += part;
+  const size_t bytes = static_cast<size_t>(slots > 0 ? slots : 1) * 4;
+  blocks_.reserve(static_cast<size_t>(workers));
+  for (int w = 0; w < workers; ++w) {
+    const Block block = pool().take(bytes);
+    if (block.data == nullptr) {
+      for (const Block& b : blocks_)
+        pool().give(b);
+      blocks_.clear();
+      fail_size(static_cast<double>(slots) * workers);
+    }
+    blocks_.push_back(block);
+  }
+}
+
+Workspace::~Workspace() {
+  for (const Block& b : blocks_)
+    pool().give(b);
+}
+
+}  // namespace lol::detail

@@ -1,0 +1,242 @@
+// lol::MaskEstimator and its C ABI: the HUD of a synthetic game is masked while its play field is
+// kept; merging shards in any order equals one pass; save/load is bitwise; damaged buffers fail.
+#include <gtest/gtest.h>
+
+#include <lol/lol.h>
+#include <lol/edges.hpp>
+#include <lol/error.hpp>
+#include <lol/static_mask.hpp>
+
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+#include <random>
+
+#include "synthetic_game.hpp"
+
+namespace {
+
+using lol_examples::GameOptions;
+using lol_examples::Rect;
+using lol_examples::SyntheticGame;
+
+struct Episode {
+  SyntheticGame game;
+  int64_t steps;
+  std::vector<float> frames;
+  Episode(const GameOptions& o, int64_t n) : game(o), steps(n), frames(game.episode(n)) {}
+  lol::Shape transitions(int64_t first, int64_t count) const {
+    (void)first;
+    return {count, SyntheticGame::kChannels, 56, 56, lol::Layout::nchw};
+  }
+  const float* frame(int64_t t) const { return frames.data() + t * game.frame_size(); }
+};
+
+// Adds transitions [first, first + count) of the episode.
+void add(lol::MaskEstimator& m, const Episode& e, int64_t first, int64_t count) {
+  m.add({}, e.transitions(first, count), e.frame(first), e.frame(first + 1));
+}
+
+TEST(StaticMask, HudIsMaskedAndThePlayFieldKept) {
+  const Episode e(GameOptions{}, 301);
+  lol::MaskEstimator m({}, 56, 56);
+  for (int64_t t = 0; t < 300; t += 50)
+    add(m, e, t, 50);
+  int32_t r_ref = -1;
+  const std::vector<float> mask = m.finalize(&r_ref);
+  EXPECT_EQ(m.transitions(), 300);
+  // Where boundaries appear and vanish: pixels whose edge state changes in at least 5 % of the
+  // transitions.
+  std::vector<int> toggles(56 * 56, 0);
+  std::vector<uint8_t> was_edge(56 * 56, 0);
+  std::vector<float> e_frame(e.game.frame_size());
+  for (int64_t t = 0; t < 301; ++t) {
+    lol::edges({}, {1, 3, 56, 56, lol::Layout::nchw}, e.frame(t), e_frame.data());
+    for (int64_t p = 0; p < 56 * 56; ++p) {
+      bool edge = false;
+      for (int64_t c = 0; c < 3; ++c)
+        edge |= e_frame[c * 56 * 56 + p] > 0.0f;
+      if (t > 0 && edge != (was_edge[p] != 0)) ++toggles[p];
+      was_edge[p] = edge;
+    }
+  }
+  const Rect score = e.game.score_region(), indicator = e.game.indicator_region(),
+             field = e.game.play_field();
+  double score_sum = 0.0, indicator_sum = 0.0, field_min = 1.0;
+  int64_t score_n = 0, indicator_n = 0;
+  for (int64_t i = 0; i < 56; ++i) {
+    for (int64_t j = 0; j < 56; ++j) {
+      const float v = mask[i * 56 + j];
+      const bool edgy = toggles[i * 56 + j] >= 15;
+      if (score.contains(i, j) && edgy) {
+        score_sum += v;
+        ++score_n;
+      }
+      if (indicator.contains(i, j) && edgy) {
+        indicator_sum += v;
+        ++indicator_n;
+      }
+      if (field.contains(i, j)) field_min = std::min<double>(field_min, v);
+    }
+  }
+  // Measured with the defaults (rate_lo 0.02, rate_hi 0.15): score 0.29, indicator 0.01, field 1.
+  EXPECT_EQ(r_ref, 2) << "the sprites' speed";
+  ASSERT_GT(score_n, 50);
+  ASSERT_GT(indicator_n, 20);
+  EXPECT_LT(score_sum / score_n, 0.5) << "the score counter's boundaries are masked";
+  EXPECT_LT(indicator_sum / indicator_n, 0.5) << "the blinking indicator is masked";
+  EXPECT_GT(field_min, 0.9) << "every pixel of the play field is kept";
+}
+
+// The limit of choosing r_ref from the data: when HUD changes occur in more transitions than
+// 1 - reference_quantile, their distance becomes r_ref and they are no longer violations.
+TEST(StaticMask, FrequentHudChangesRaiseTheReferenceRadius) {
+  GameOptions often;
+  often.score_period = 4;  // a quarter of the transitions change the score
+  const Episode e(often, 201);
+  lol::MaskEstimator m({}, 56, 56);
+  add(m, e, 0, 200);
+  int32_t r_ref = -1;
+  m.finalize(&r_ref);
+  EXPECT_GT(r_ref, 2);
+  // Given the motion's radius instead, the estimator masks the HUD again.
+  lol::MaskOptions given;
+  given.reference_radius = 2;
+  lol::MaskEstimator fixed(given, 56, 56);
+  add(fixed, e, 0, 200);
+  const auto mask = fixed.finalize(&r_ref);
+  EXPECT_EQ(r_ref, 2);
+  const Rect indicator = e.game.indicator_region();
+  float lowest = 1.0f;
+  for (int64_t i = 0; i < 56; ++i)
+    for (int64_t j = 0; j < 56; ++j)
+      if (indicator.contains(i, j)) lowest = std::min(lowest, mask[i * 56 + j]);
+  EXPECT_LT(lowest, 0.5f);
+}
+
+// reference_radius = -1 keeps, per pixel, the histogram of violation distances: finalize gives
+// exactly what an estimator told that radius up front gives, in one pass.
+TEST(StaticMask, OnePassEqualsAGivenReferenceRadius) {
+  const Episode e(GameOptions{}, 161);
+  lol::MaskEstimator chosen({}, 56, 56);
+  add(chosen, e, 0, 160);
+  int32_t r_ref = -1;
+  const auto from_data = chosen.finalize(&r_ref);
+  for (int32_t r : {r_ref, 0, 1, 3, 7}) {
+    lol::MaskOptions o;
+    o.reference_radius = r;
+    lol::MaskEstimator fixed(o, 56, 56);
+    add(fixed, e, 0, 160);
+    int32_t used = -1;
+    const auto direct = fixed.finalize(&used);
+    EXPECT_EQ(used, r);
+    if (r == r_ref) {
+      EXPECT_EQ(direct, from_data) << "bitwise";
+    }
+  }
+}
+
+TEST(StaticMask, ShardsMergedInAnyOrderEqualOnePass) {
+  GameOptions o;
+  o.seed = 5;
+  const Episode e(o, 241);
+  lol::MaskEstimator whole({}, 56, 56);
+  add(whole, e, 0, 240);
+  // Six shards of 40 transitions, merged in several orders; also added in uneven batches.
+  std::vector<lol::MaskEstimator> shards;
+  for (int k = 0; k < 6; ++k) {
+    shards.emplace_back(lol::MaskOptions{}, 56, 56);
+    add(shards.back(), e, 40 * k, 17);
+    add(shards.back(), e, 40 * k + 17, 23);
+  }
+  std::vector<int> order(6);
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937 rng(2);
+  for (int trial = 0; trial < 4; ++trial) {
+    std::shuffle(order.begin(), order.end(), rng);
+    lol::MaskEstimator merged({}, 56, 56);
+    for (int k : order)
+      merged.merge(shards[k]);
+    int32_t r1 = -1, r2 = -2;
+    EXPECT_EQ(merged.finalize(&r1), whole.finalize(&r2));
+    EXPECT_EQ(r1, r2);
+    EXPECT_EQ(merged.save(), whole.save()) << "the same counts save to the same bytes";
+    EXPECT_EQ(merged.transitions(), 240);
+  }
+  // A tree of merges too.
+  lol::MaskEstimator left = shards[0], right = shards[3];
+  left.merge(shards[1]);
+  left.merge(shards[2]);
+  right.merge(shards[5]);
+  right.merge(shards[4]);
+  right.merge(left);
+  EXPECT_EQ(right.save(), whole.save());
+}
+
+TEST(StaticMask, SaveLoadRoundTripIsBitwise) {
+  const Episode e(GameOptions{}, 81);
+  for (int32_t r : {-1, 2}) {
+    lol::MaskOptions o;
+    o.reference_radius = r;
+    o.min_count = 3;
+    lol::MaskEstimator m(o, 56, 56);
+    add(m, e, 0, 80);
+    const auto bytes = m.save();
+    const lol::MaskEstimator loaded = lol::MaskEstimator::load(bytes.data(), bytes.size());
+    EXPECT_EQ(loaded.save(), bytes);
+    EXPECT_EQ(loaded.finalize(), m.finalize());
+    EXPECT_EQ(loaded.transitions(), 80);
+    EXPECT_EQ(loaded.options().min_count, 3);
+    // Loading, adding more, and saving equals adding everything to the original.
+    lol::MaskEstimator more = loaded;
+    add(more, e, 0, 10);
+    add(m, e, 0, 10);
+    EXPECT_EQ(more.save(), m.save());
+  }
+}
+
+TEST(StaticMask, DamagedBuffersAreRejected) {
+  const Episode e(GameOptions{}, 11);
+  lol::MaskEstimator m({}, 56, 56);
+  add(m, e, 0, 10);
+  const auto bytes = m.save();
+  for (size_t cut :
+       {size_t{0}, size_t{7}, size_t{8}, size_t{20}, bytes.size() / 2, bytes.size() - 1}) {
+    std::vector<uint8_t> prefix(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(cut));
+    EXPECT_THROW(lol::MaskEstimator::load(prefix.data(), prefix.size()), lol::Error) << cut;
+  }
+  for (size_t at : {size_t{0}, size_t{9}, size_t{30}, bytes.size() / 3, bytes.size() - 3}) {
+    auto flipped = bytes;
+    flipped[at] ^= 0x10;
+    try {
+      lol::MaskEstimator::load(flipped.data(), flipped.size());
+      ADD_FAILURE() << "a flipped byte at " << at << " was accepted";
+    } catch (const lol::Error& err) {
+      EXPECT_EQ(err.status(), lol::Status::invalid_argument);
+    }
+  }
+}
+
+TEST(StaticMask, BadArgumentsThrow) {
+  lol::MaskOptions o;
+  o.rate_lo = 0.5f;
+  o.rate_hi = 0.4f;
+  EXPECT_THROW(lol::MaskEstimator(o, 8, 8), lol::Error);
+  EXPECT_THROW(lol::MaskEstimator({}, 0, 8), lol::Error);
+  lol::MaskEstimator a({}, 8, 8), b({}, 8, 9);
+  EXPECT_THROW(a.merge(b), lol::Error);
+  lol::MaskOptions other;
+  other.min_count = 2;
+  lol::MaskEstimator c(other, 8, 8);
+  EXPECT_THROW(a.merge(c), lol::Error);
+  std::vector<float> frames(2 * 3 * 8 * 9, 0.0f);
+  try {
+    a.add({}, {1, 3, 8, 9, lol::Layout::nchw}, frames.data(), frames.data());
+    FAIL();
+  } catch (const lol::Error& err) {
+    EXPECT_EQ(err.status(), lol::Status::shape);
+    EXPECT_NE(std::string(err.what()).find("shape.width = 9"), std::string::npos) << err.what();
+  }
+  EXPECT_EQ(a.transitions(), 0);
+}
+}  // namespace
