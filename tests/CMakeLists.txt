@@ -4,6 +4,7 @@ add_executable(lol_tests
   test_c_api.cpp
   test_dilate.cpp
   test_edges.cpp
+  test_estimators_c_api.cpp
   test_light_cone.cpp
   test_loss.cpp
   test_pipeline.cpp
