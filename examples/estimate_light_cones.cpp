@@ -35,10 +35,8 @@ int main() {
   std::printf("dataset radius (q = %.2f of r_t) = %d\n", options.dataset_quantile,
               cones.dataset_radius);
   std::printf("r_t histogram:");
-  for (size_t r = 0; r < cones.histogram.counts().size(); ++r) {
-    if (cones.histogram.counts()[r]) {
-      std::printf(" r=%zu: %lld", r, static_cast<long long>(cones.histogram.counts()[r]));
-    }
+  for (const auto& [r, n] : cones.histogram.bins()) {
+    std::printf(" r=%d: %lld", r, static_cast<long long>(n));
   }
   std::printf("\nthe mask, one character per 2x2 pixels (' ' M = 1, '.' > 0.5, '#' <= 0.5):\n");
   const int64_t w = game_options.width;

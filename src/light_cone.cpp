@@ -68,8 +68,13 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
   const Planes planes(shape);
   const int64_t items = shape.batch * shape.channels;
   const int32_t cap = radius_cap(ro, shape.height, shape.width);
+  // Real distances are < max(H, W); a larger cap only matters for an empty source, whose
+  // distances are all `none`. So the counts never need more than max(H, W) + 1 bins.
+  const int32_t none = cap < radius_cap({}, shape.height, shape.width)
+                           ? cap
+                           : radius_cap({}, shape.height, shape.width);
   const int workers = worker_count(options.num_threads, items);
-  const int64_t count_slots = 2 * (static_cast<int64_t>(cap) + 2);  // cap + 1 int64 counts
+  const int64_t count_slots = 2 * (static_cast<int64_t>(none) + 2);  // none + 1 int64 counts
   const Workspace ws(api, workers,
                      {count_slots, TransitionPlane::slots(shape.height, shape.width)});
   std::vector<int32_t> per_plane(static_cast<size_t>(items));
@@ -111,39 +116,64 @@ void RadiusHistogram::add(int32_t radius) {
   add_repeated(radius, 1);
 }
 
+namespace {
+[[noreturn]] void too_many(const char* api) {
+  throw Error(Status::invalid_argument, std::string(api) + ": the total would exceed 2^63 - 1");
+}
+}  // namespace
+
 void RadiusHistogram::add_repeated(int32_t radius, int64_t times) {
+  constexpr const char* api = "lol::RadiusHistogram::add";
   if (radius < 0 || times < 0) {
     throw Error(Status::invalid_argument,
-                "lol::RadiusHistogram::add: radius = " + std::to_string(radius) +
+                std::string(api) + ": radius = " + std::to_string(radius) +
                     ", times = " + std::to_string(times) + ": both must be >= 0");
   }
-  if (static_cast<size_t>(radius) >= counts_.size()) {
-    counts_.resize(static_cast<size_t>(radius) + 1, 0);
-  }
-  counts_[static_cast<size_t>(radius)] += times;
-  total_ += times;
+  int64_t total = 0;
+  if (__builtin_add_overflow(total_, times, &total)) too_many(api);
+  if (times == 0) return;
+  bins_[radius] += times;  // <= total: cannot overflow
+  total_ = total;
 }
 
 void RadiusHistogram::add(const int32_t* radii, int64_t count) {
+  constexpr const char* api = "lol::RadiusHistogram::add";
+  if (count < 0) {
+    throw Error(Status::invalid_argument,
+                std::string(api) + ": count = " + std::to_string(count) + ", must be >= 0");
+  }
   if (count > 0 && radii == nullptr) {
-    throw Error(Status::invalid_argument, "lol::RadiusHistogram::add: radii is null");
+    throw Error(Status::invalid_argument, std::string(api) + ": radii is null");
   }
   for (int64_t k = 0; k < count; ++k) {
     if (radii[k] < 0) {
-      throw Error(Status::invalid_argument,
-                  "lol::RadiusHistogram::add: radii[" + std::to_string(k) +
-                      "] = " + std::to_string(radii[k]) + ", must be >= 0");
+      throw Error(Status::invalid_argument, std::string(api) + ": radii[" + std::to_string(k) +
+                                                "] = " + std::to_string(radii[k]) +
+                                                ", must be >= 0");
     }
   }
+  int64_t total = 0;
+  if (__builtin_add_overflow(total_, count, &total)) too_many(api);
+  RadiusHistogram staged = *this;  // all or nothing, should an insertion fail
   for (int64_t k = 0; k < count; ++k)
-    add(radii[k]);
+    ++staged.bins_[radii[k]];
+  staged.total_ = total;
+  *this = std::move(staged);
 }
 
 void RadiusHistogram::merge(const RadiusHistogram& other) {
-  if (other.counts_.size() > counts_.size()) counts_.resize(other.counts_.size(), 0);
-  for (size_t r = 0; r < other.counts_.size(); ++r)
-    counts_[r] += other.counts_[r];
-  total_ += other.total_;
+  int64_t total = 0;
+  if (__builtin_add_overflow(total_, other.total_, &total)) too_many("lol::RadiusHistogram::merge");
+  RadiusHistogram staged = *this;
+  for (const auto& [radius, n] : other.bins_)
+    staged.bins_[radius] += n;
+  staged.total_ = total;
+  *this = std::move(staged);
+}
+
+int64_t RadiusHistogram::count(int32_t radius) const {
+  const auto it = bins_.find(radius);
+  return it == bins_.end() ? 0 : it->second;
 }
 
 int32_t RadiusHistogram::quantile(double q) const {
@@ -154,11 +184,11 @@ int32_t RadiusHistogram::quantile(double q) const {
   if (total_ == 0) return 0;
   const int64_t needed = detail::quantile_rank(q, total_);
   int64_t seen = 0;
-  for (size_t r = 0; r < counts_.size(); ++r) {
-    seen += counts_[r];
-    if (seen >= needed) return static_cast<int32_t>(r);
+  for (const auto& [radius, n] : bins_) {
+    seen += n;
+    if (seen >= needed) return radius;
   }
-  return static_cast<int32_t>(counts_.size()) - 1;
+  return bins_.rbegin()->first;
 }
 
 }  // namespace lol

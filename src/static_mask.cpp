@@ -2,8 +2,8 @@
 // merging in any order and finalizing give the same bits wherever the data was counted.
 #include "lol/static_mask.hpp"
 
+#include <cstdint>
 #include <cstring>
-#include <mutex>
 #include <string>
 
 #include "api.hpp"
@@ -48,16 +48,18 @@ void check_mask_options(const char* api, const MaskOptions& o) {
   }
 }
 
+// Sides in [1, 2^31) whose counts ((cap + 2) 8-byte counts per pixel at most) fit in 2^46 bytes.
+bool valid_plane_size(int64_t height, int64_t width) {
+  if (height < 1 || width < 1 || height > INT32_MAX || width > INT32_MAX) return false;
+  return static_cast<double>(height) * static_cast<double>(width) * (kMaskDistanceCap + 2) * 8.0 <=
+         0x1p46;
+}
+
 void check_plane_size(const char* api, int64_t height, int64_t width) {
-  Shape s{1, 1, height, width, Layout::nchw};
-  detail::check_shape(api, s);
-  // The violation histogram holds (cap + 1) 8-byte counts per pixel.
-  const double bytes =
-      static_cast<double>(height) * static_cast<double>(width) * (kMaskDistanceCap + 2) * 8.0;
-  if (bytes > 0x1p46) {
+  if (!valid_plane_size(height, width)) {
     detail::fail(Status::shape, api,
                  "height = " + std::to_string(height) + ", width = " + std::to_string(width) +
-                     ": the estimator's counts would not fit in memory");
+                     ": each must be in [1, 2^31) and the counts must fit in memory");
   }
 }
 
@@ -206,20 +208,23 @@ void MaskEstimator::add(const Options& options, const Shape& shape, const float*
   const detail::Planes planes(shape);
   const int32_t full = static_cast<int32_t>(h > w ? h : w);  // r_t's cap: max(H, W)
   const int32_t given = s.options.reference_radius;
-  const int workers = detail::worker_count(options.num_threads, shape.batch);
-  // Per worker: one plane's buffers, then per pixel the largest violation distance over the
-  // channels and whether it is an edge of prev or next in some channel.
-  const int64_t plane_slots = detail::TransitionPlane::slots(h, w);
-  const detail::Workspace ws(api, workers, {plane_slots, 2 * n});
-  // r_t <= max(H, W): sizing the histogram now means nothing below can fail halfway.
-  if (given < 0) s.radii.add_repeated(full, 0);
-  // Counts are integers: the order in which samples are added does not change them.
-  std::mutex lock;
+  const int64_t batch = shape.batch;
+  int64_t transitions = 0;
+  if (__builtin_add_overflow(s.transitions, batch, &transitions)) {
+    detail::fail(Status::invalid_argument, api, "the transition count would exceed 2^63 - 1");
+  }
+  const int workers = detail::worker_count(options.num_threads, batch);
+  // Per worker, one plane's buffers; per sample, the largest violation distance of each pixel
+  // over the channels and whether the pixel is an edge of prev or next in some channel. All is
+  // computed first and committed after: a failure leaves the estimator as it was.
+  const detail::Workspace ws(api, workers, {detail::TransitionPlane::slots(h, w)});
+  const detail::Workspace per_sample(api, 1, {2 * n * batch});
+  std::vector<int32_t> radius(static_cast<size_t>(batch));
   const auto params = detail::edge_params(options);
   const auto& k = detail::kernels();
-  detail::parallel_for(shape.batch, workers, [&](int64_t b, int worker) {
+  detail::parallel_for(batch, workers, [&](int64_t b, int worker) {
     detail::TransitionPlane t(ws.get(worker), h, w);
-    int32_t* distance = ws.get_int(worker) + plane_slots;
+    int32_t* distance = per_sample.get_int(0) + 2 * n * b;
     int32_t* edge = distance + n;
     for (int64_t p = 0; p < n; ++p)
       distance[p] = edge[p] = 0;
@@ -238,7 +243,14 @@ void MaskEstimator::add(const Options& options, const Shape& shape, const float*
         edge[p] |= on_prev || on_next;
       }
     }
-    const std::lock_guard<std::mutex> guard(lock);
+    radius[static_cast<size_t>(b)] = r_t;
+  });
+  RadiusHistogram radii = s.radii;
+  if (given < 0) radii.add(radius.data(), batch);
+  // Commit: integer adds, in sample order (any order gives the same counts).
+  for (int64_t b = 0; b < batch; ++b) {
+    const int32_t* distance = per_sample.get_int(0) + 2 * n * b;
+    const int32_t* edge = distance + n;
     for (int64_t p = 0; p < n; ++p) {
       s.edges[p] += static_cast<uint64_t>(edge[p]);
       const int32_t d = distance[p];
@@ -249,9 +261,9 @@ void MaskEstimator::add(const Options& options, const Shape& shape, const float*
         ++s.violations[p * s.bins + bin];
       }
     }
-    if (given < 0) s.radii.add_repeated(r_t, 1);
-    ++s.transitions;
-  });
+  }
+  s.radii = std::move(radii);
+  s.transitions = transitions;
 }
 
 void MaskEstimator::merge(const MaskEstimator& other) {
@@ -314,7 +326,9 @@ std::vector<float> MaskEstimator::finalize(int32_t* reference_radius) const {
 std::vector<uint8_t> MaskEstimator::save() const {
   const State& s = *state_;
   Writer out;
-  out.bytes.reserve(96 + 8 * (s.edges.size() + s.violations.size() + s.radii.counts().size()));
+  const int32_t largest = s.radii.bins().empty() ? -1 : s.radii.bins().rbegin()->first;
+  out.bytes.reserve(96 +
+                    8 * (s.edges.size() + s.violations.size() + static_cast<size_t>(largest + 1)));
   out.bytes.insert(out.bytes.end(), kMagic, kMagic + 8);
   out.u32(kFormatVersion);
   out.u32(0);  // flags, reserved
@@ -331,14 +345,11 @@ std::vector<uint8_t> MaskEstimator::save() const {
     out.u64(e);
   for (uint64_t v : s.violations)
     out.u64(v);
-  // Trailing empty bins are not written: equal counts always save to equal bytes.
-  const auto& radii = s.radii.counts();
-  size_t used = radii.size();
-  while (used > 0 && radii[used - 1] == 0)
-    --used;
-  out.u64(used);
-  for (size_t r = 0; r < used; ++r)
-    out.u64(static_cast<uint64_t>(radii[r]));
+  // Radii 0 .. the largest seen (<= max(H, W)), densely; nothing after the last non-empty bin,
+  // so equal counts always save to equal bytes.
+  out.u64(static_cast<uint64_t>(largest + 1));
+  for (int32_t r = 0; r <= largest; ++r)
+    out.u64(static_cast<uint64_t>(s.radii.count(r)));
   out.u64(checksum(out.bytes.data(), out.bytes.size()));
   return out.bytes;
 }
@@ -365,9 +376,16 @@ MaskEstimator MaskEstimator::load(const void* buffer, size_t size) {
     corrupt("format version " + std::to_string(version) + " is not supported (this library reads " +
             std::to_string(kFormatVersion) + ")");
   }
-  in.u32("the flags");
-  const auto height = static_cast<int64_t>(in.u64("the height"));
-  const auto width = static_cast<int64_t>(in.u64("the width"));
+  const uint32_t flags = in.u32("the flags");
+  if (flags != 0) corrupt("flags = " + std::to_string(flags) + ": no flags are defined");
+  const uint64_t height_bits = in.u64("the height"), width_bits = in.u64("the width");
+  if (height_bits > INT32_MAX || width_bits > INT32_MAX ||
+      !valid_plane_size(static_cast<int64_t>(height_bits), static_cast<int64_t>(width_bits))) {
+    corrupt("the header's height = " + std::to_string(height_bits) +
+            ", width = " + std::to_string(width_bits) + " are not an estimator's sizes");
+  }
+  const auto height = static_cast<int64_t>(height_bits);
+  const auto width = static_cast<int64_t>(width_bits);
   MaskOptions o;
   o.reference_radius = static_cast<int32_t>(in.u32("the reference radius"));
   o.reference_quantile = in.f32("the reference quantile");
@@ -376,25 +394,36 @@ MaskEstimator MaskEstimator::load(const void* buffer, size_t size) {
   o.min_value = in.f32("min_value");
   o.min_count = static_cast<int64_t>(in.u64("min_count"));
   check_mask_options(api, o);
-  check_plane_size(api, height, width);
   const auto transitions = static_cast<int64_t>(in.u64("the transition count"));
   if (transitions < 0) corrupt("the transition count is negative");
   const int64_t bins = o.reference_radius >= 0 ? 1 : kMaskDistanceCap + 1;
   const uint64_t counts = static_cast<uint64_t>(height * width) * static_cast<uint64_t>(1 + bins);
   if ((in.size - in.at) / 8 < counts) corrupt("buffer is truncated: the counts do not fit");
   auto state = std::make_unique<State>(o, height, width);
-  for (auto& e : state->edges)
+  // No pixel counts more events than there were transitions (this also keeps merges in range).
+  const auto limit = static_cast<uint64_t>(transitions);
+  for (auto& e : state->edges) {
     e = in.u64("an edge count");
-  for (auto& v : state->violations)
+    if (e > limit) corrupt("an edge count exceeds the transition count");
+  }
+  for (auto& v : state->violations) {
     v = in.u64("a violation count");
+    if (v > limit) corrupt("a violation count exceeds the transition count");
+  }
   const uint64_t radii = in.u64("the radius histogram's size");
-  if ((in.size - in.at) / 8 != radii)
+  if ((in.size - in.at) / 8 != radii) {
     corrupt("the radius histogram's size does not match the buffer");
+  }
+  if (radii > static_cast<uint64_t>(height > width ? height : width) + 1) {
+    corrupt("the radius histogram holds radii beyond max(height, width)");
+  }
   int64_t radius_total = 0;
   for (uint64_t r = 0; r < radii; ++r) {
     const auto c = static_cast<int64_t>(in.u64("a radius count"));
-    if (c < 0 || r > static_cast<uint64_t>(INT32_MAX)) corrupt("a radius count is out of range");
-    if (c > transitions - radius_total) corrupt("the radius counts exceed the transition count");
+    if (c < 0 || c > transitions - radius_total) {
+      corrupt("the radius counts exceed the transition count");
+    }
+    if (r + 1 == radii && c == 0) corrupt("the radius histogram ends with an empty bin");
     state->radii.add_repeated(static_cast<int32_t>(r), c);
     radius_total += c;
   }

@@ -7,6 +7,7 @@
 #include <lol/error.hpp>
 #include <lol/light_cone.hpp>
 
+#include <climits>
 #include <random>
 #include <set>
 
@@ -174,6 +175,18 @@ TEST(LightCone, EmptySourceGivesTheCapAndEmptyTargetZero) {
   EXPECT_EQ(r, 5);
   lol::light_cone_radius({}, {}, shape, sprite.data(), flat.data(), nullptr, &r);
   EXPECT_EQ(r, 0) << "nothing appears: nothing to explain";
+  // The largest cap costs no more than max(H, W): the counts never need more bins.
+  lol::RadiusOptions huge;
+  huge.max_radius = INT32_MAX;
+  lol::light_cone_radius({}, huge, shape, flat.data(), sprite.data(), nullptr, &r);
+  EXPECT_EQ(r, INT32_MAX);
+  lol::light_cone_radius({}, huge, shape, sprite.data(), sprite.data(), nullptr, &r);
+  EXPECT_EQ(r, 0);
+  lol::RadiusHistogram histogram;  // sparse: a radius of INT32_MAX is one bin
+  histogram.add(INT32_MAX);
+  histogram.add(3);
+  EXPECT_EQ(histogram.quantile(1.0), INT32_MAX);
+  EXPECT_EQ(histogram.quantile(0.5), 3);
   lol::RadiusOptions symmetric;
   symmetric.symmetric = true;
   lol::light_cone_radius({}, symmetric, shape, sprite.data(), flat.data(), nullptr, &r);
@@ -284,7 +297,7 @@ TEST(RadiusHistogram, QuantilesMergeAndErrors) {
   all.add(second.data(), static_cast<int64_t>(second.size()));
   all.add(first.data(), static_cast<int64_t>(first.size()));
   a.merge(b);
-  EXPECT_EQ(a.counts(), all.counts());
+  EXPECT_EQ(a.bins(), all.bins());
   EXPECT_EQ(a.total(), 11);
   // Sorted: 0 1 1 1 2 2 2 2 3 5 8.
   EXPECT_EQ(a.quantile(1.0), 8);

@@ -64,10 +64,8 @@ TEST(Pipeline, TheHudIsMaskedAndTheDatasetRadiusIsTheSpeed) {
   EXPECT_EQ(with.reference_radius, 2);
   EXPECT_EQ(with.dataset_radius, 2);
   // Without the mask every score change and indicator blink sets r_t far above the motion.
-  const auto& h_with = with.histogram.counts();
-  const auto& h_without = without.histogram.counts();
-  const int64_t exact_with = h_with.size() > 2 ? h_with[2] : 0;
-  const int64_t exact_without = h_without.size() > 2 ? h_without[2] : 0;
+  const int64_t exact_with = with.histogram.count(2);
+  const int64_t exact_without = without.histogram.count(2);
   EXPECT_GT(exact_with, exact_without);
   EXPECT_GT(exact_with, 0.9 * with.histogram.total());
   EXPECT_EQ(with.histogram.total(), 4 * 199);

@@ -37,7 +37,17 @@ int guarded(const char* api, Body&& body) noexcept {
     last_error.clear();
     return LOL_OK;
   } catch (const lol::Error& e) {
-    return set_error(e.status(), e.what());
+    // Errors raised inside the C++ API name their C++ entry point ("lol::MaskEstimator::add: ");
+    // a C caller is told the C function instead.
+    const char* message = e.what();
+    const char* rest = std::strstr(message, ": ");
+    if (std::strncmp(message, "lol::", 5) == 0 && rest != nullptr) {
+      try {
+        return set_error(e.status(), (std::string(api) + rest).c_str());
+      } catch (...) {
+      }
+    }
+    return set_error(e.status(), message);
   } catch (const std::bad_alloc&) {
     return set_error(lol::Status::out_of_memory, (std::string(api) + ": out of memory").c_str());
   } catch (const std::exception& e) {
@@ -193,7 +203,9 @@ void lol_options_default(lol_options* options) {
 int lol_edges(const lol_options* options, const lol_shape* shape, const float* x, float* edges) {
   constexpr const char* api = "lol_edges";
   return guarded(api, [&] {
-    lol::detail::edges(api, to_options(api, options), to_shape(api, shape), x, edges);
+    const lol::Options o = to_options(api, options);
+    const lol::Shape s = to_shape(api, shape);
+    lol::detail::edges(api, o, s, x, edges);
   });
 }
 
@@ -201,8 +213,9 @@ int lol_edges_backward(const lol_options* options, const lol_shape* shape, const
                        const float* grad_edges, float* grad_x) {
   constexpr const char* api = "lol_edges_backward";
   return guarded(api, [&] {
-    lol::detail::edges_backward(api, to_options(api, options), to_shape(api, shape), x, grad_edges,
-                                grad_x);
+    const lol::Options o = to_options(api, options);
+    const lol::Shape s = to_shape(api, shape);
+    lol::detail::edges_backward(api, o, s, x, grad_edges, grad_x);
   });
 }
 
@@ -259,9 +272,10 @@ int lol_light_cone_radius(const lol_options* options, const lol_radius_options* 
                           const float* mask, int32_t* radius) {
   constexpr const char* api = "lol_light_cone_radius";
   return guarded(api, [&] {
-    lol::detail::light_cone_radius(api, to_options(api, options),
-                                   to_radius_options(api, radius_options), to_shape(api, shape),
-                                   prev, next, mask, radius);
+    const lol::Options o = to_options(api, options);
+    const lol::RadiusOptions ro = to_radius_options(api, radius_options);
+    const lol::Shape s = to_shape(api, shape);
+    lol::detail::light_cone_radius(api, o, ro, s, prev, next, mask, radius);
   });
 }
 
@@ -352,7 +366,9 @@ int lol_mask_estimator_add(lol_mask_estimator* estimator, const lol_options* opt
   constexpr const char* api = "lol_mask_estimator_add";
   return guarded(api, [&] {
     require_handle(api, estimator, "estimator");
-    estimator->impl.add(to_options(api, options), to_shape(api, shape), prev, next);
+    const lol::Options o = to_options(api, options);
+    const lol::Shape s = to_shape(api, shape);
+    estimator->impl.add(o, s, prev, next);
   });
 }
 

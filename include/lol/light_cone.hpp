@@ -13,7 +13,7 @@
 #pragma once
 
 #include <cstdint>
-#include <vector>
+#include <map>
 
 #include "lol/export.h"
 #include "lol/types.hpp"
@@ -34,21 +34,23 @@ LOL_API void light_cone_radius(const Options& options, const RadiusOptions& radi
                                const Shape& shape, const float* prev, const float* next,
                                const float* mask, int32_t* radius);
 
-// A histogram of radii (counts per value 0, 1, 2, ...). Histograms merge by adding counts, so
-// shards of a dataset can be counted anywhere and reduced in any order with the same result.
+// A histogram of radii: a count per radius value, stored sparsely (a radius may be as large as
+// INT32_MAX). Histograms merge by adding counts, so shards of a dataset can be counted anywhere
+// and reduced in any order with the same result. A call that throws changes nothing.
 class LOL_API RadiusHistogram {
  public:
-  void add(int32_t radius);  // radius >= 0
-  void add(const int32_t* radii, int64_t count);
+  void add(int32_t radius);                          // radius >= 0
+  void add(const int32_t* radii, int64_t count);     // every radius >= 0
   void add_repeated(int32_t radius, int64_t times);  // radius >= 0, times >= 0
   void merge(const RadiusHistogram& other);
   // The smallest r with at least ceil(q * total) radii <= r; q in (0, 1]; 0 when empty.
   int32_t quantile(double q) const;
   int64_t total() const { return total_; }
-  const std::vector<int64_t>& counts() const { return counts_; }
+  int64_t count(int32_t radius) const;
+  const std::map<int32_t, int64_t>& bins() const { return bins_; }  // the non-empty bins
 
  private:
-  std::vector<int64_t> counts_;
+  std::map<int32_t, int64_t> bins_;
   int64_t total_ = 0;
 };
 
