@@ -83,15 +83,15 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
   parallel_for(items, workers, [&](int64_t item, int worker) {
     auto* counts = reinterpret_cast<int64_t*>(ws.get(worker));
     TransitionPlane t(ws.get(worker) + count_slots, shape.height, shape.width);
-    t.compute(k, params, planes, prev, next, item, cap, true, ro.symmetric);
-    int32_t r = quantile_distance(t.e_next, t.to_prev, mask, ro.mask_threshold, n, cap, ro.quantile,
-                                  counts);
+    t.compute(k, params, planes, prev, next, item, none, true, ro.symmetric);
+    int32_t r = quantile_distance(t.e_next, t.to_prev, mask, ro.mask_threshold, n, none,
+                                  ro.quantile, counts);
     if (ro.symmetric) {
-      const int32_t back = quantile_distance(t.e_prev, t.to_next, mask, ro.mask_threshold, n, cap,
+      const int32_t back = quantile_distance(t.e_prev, t.to_next, mask, ro.mask_threshold, n, none,
                                              ro.quantile, counts);
       r = back > r ? back : r;
     }
-    per_plane[static_cast<size_t>(item)] = r;
+    per_plane[static_cast<size_t>(item)] = r == none ? cap : r;
   });
   for (int64_t b = 0; b < shape.batch; ++b) {
     int32_t r = 0;
