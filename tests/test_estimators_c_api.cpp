@@ -1424,6 +1424,7 @@ TEST(CEstimatorsMaskLoad, ValidChecksumWithBadContentsIsRejected) {
       {"version 2", u32_at(kAtVersion, 2), {"version 2"}},
       {"version 0", u32_at(kAtVersion, 0), {"version 0"}},
       {"version 2^32 - 1", u32_at(kAtVersion, 0xffffffffu), {"version 4294967295"}},
+      {"flags 1", u32_at(kAtFlags, 1), {"flags = 1"}},
       // Sizes that fit a plane but not this buffer: rejected before allocating the counts.
       {"height and width 2^15",
        [](std::vector<uint8_t>& b) {
