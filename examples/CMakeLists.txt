@@ -14,3 +14,5 @@ lol_own_code(lol_synthetic_pair)
 add_executable(lol_estimate_light_cones estimate_light_cones.cpp)
 target_link_libraries(lol_estimate_light_cones PRIVATE lol::lol)
 lol_own_code(lol_estimate_light_cones)
+
+add_subdirectory(trainer)

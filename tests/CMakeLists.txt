@@ -48,3 +48,12 @@ endforeach()
 add_test(NAME c_example COMMAND lol_c_example)
 add_test(NAME synthetic_pair_example COMMAND lol_synthetic_pair)
 add_test(NAME estimate_light_cones_example COMMAND lol_estimate_light_cones)
+
+# The reference trainer's pieces.
+add_executable(lol_trainer_tests
+  trainer/test_breakout.cpp
+  trainer/test_edm.cpp
+  trainer/test_network.cpp)
+target_link_libraries(lol_trainer_tests PRIVATE lol_trainer_core GTest::gtest GTest::gtest_main)
+lol_own_code(lol_trainer_tests)
+add_test(NAME trainer_tests COMMAND lol_trainer_tests)
