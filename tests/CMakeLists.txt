@@ -50,10 +50,23 @@ add_test(NAME synthetic_pair_example COMMAND lol_synthetic_pair)
 add_test(NAME estimate_light_cones_example COMMAND lol_estimate_light_cones)
 
 # The reference trainer's pieces.
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PNG REQUIRED)
 add_executable(lol_trainer_tests
   trainer/test_breakout.cpp
   trainer/test_edm.cpp
   trainer/test_network.cpp)
-target_link_libraries(lol_trainer_tests PRIVATE lol_trainer_core GTest::gtest GTest::gtest_main)
+target_link_libraries(lol_trainer_tests PRIVATE lol_trainer_core PNG::PNG GTest::gtest GTest::gtest_main)
 lol_own_code(lol_trainer_tests)
 add_test(NAME trainer_tests COMMAND lol_trainer_tests)
+
+# A --quick run of the reference trainer writes a well-formed report (2 lambdas x 1 seed).
+add_executable(lol_check_report trainer/check_report.cpp)
+target_link_libraries(lol_check_report PRIVATE nlohmann_json::nlohmann_json)
+lol_own_code(lol_check_report)
+add_test(NAME trainer_quick_run
+         COMMAND lol_reference_trainer --quick --out ${CMAKE_CURRENT_BINARY_DIR}/quick_report)
+set_tests_properties(trainer_quick_run PROPERTIES FIXTURES_SETUP quick_report TIMEOUT 300)
+add_test(NAME trainer_quick_report
+         COMMAND lol_check_report ${CMAKE_CURRENT_BINARY_DIR}/quick_report 2)
+set_tests_properties(trainer_quick_report PROPERTIES FIXTURES_REQUIRED quick_report)
