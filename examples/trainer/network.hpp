@@ -38,10 +38,42 @@ class Network {
   void backward(const float* grad_output, float* grad_input = nullptr);
 
  private:
+  // Where one layer's parameters start in params_ (the layout is documented in network.cpp).
+  struct Layer {
+    int cin = 0, cout = 0;
+    size_t weight = 0, bias = 0;            // conv weight (cout, cin, 3, 3) and bias (cout)
+    size_t cond_weight = 0, cond_bias = 0;  // hidden layers only: (cout, cond_dim) and (cout)
+  };
+  void resize_buffers(int batch);
+  // One 3x3 convolution of one sample, out (m, H*W) = W (m, cin*9) * im2col(x) + bias.
+  void conv(const float* weight, const float* packed, const float* bias, int m, int cin,
+            const float* x, float* out);
+  // grad_x (cin, H*W) = the input gradient of that convolution given grad_out (m, H*W).
+  void conv_input_grad(const float* weight, const float* packed, int m, int cin,
+                       const float* grad_out, float* grad_x);
+  // The weight gradient of that convolution, summed over samples: begin, add every sample, end
+  // (which adds the sum to grad_weight).
+  void conv_weight_grad_begin(int m, int cin);
+  void conv_weight_grad_add(int m, int cin, const float* grad_out, const float* x,
+                            float* grad_weight);
+  void conv_weight_grad_end(int m, int cin, float* grad_weight);
+
   NetworkConfig config_;
   std::vector<float> params_, grads_;
-  struct Cache;
-  std::vector<float> cache_;  // activations of the last forward (implementation-defined layout)
+  std::vector<Layer> layers_;  // the hidden layers, then the output convolution
+  int kernel_ = 0;             // which convolution code runs: Eigen im2col + GEMM, AVX2, AVX-512
+  // What backward() needs from the last forward(): a copy of the input and of cond, then for
+  // every hidden layer its activations SiLU(z) and sigmoid(z), each (B, hidden, H, W).
+  std::vector<float> cache_;
+  // Scratch, reused across calls (sized on the first call with a given batch size):
+  // the gradients of every sample at the layer being backpropagated, (B, hidden, H, W) each;
+  std::vector<float> grad_z_, grad_x_;
+  // Eigen path: one sample's im2col matrix and its gradient, (cin*9, H*W);
+  std::vector<float> col_, grad_col_;
+  // SIMD path: a zero-bordered copy of one sample's input (cin, H+2, W+2), the packed weights
+  // of every layer and of the transposed convolution, and the weight gradient's vector sums;
+  std::vector<float> padded_, packed_, packed_transposed_, weight_grad_sums_;
+  std::vector<float> channel_;  // a per-channel vector
   int batch_ = 0;
 };
 
