@@ -39,7 +39,7 @@ using Clock = std::chrono::steady_clock;
 struct Settings {
   std::string out = "report";
   bool quick = false;
-  int steps = 1500;
+  int steps = 3000;
   int seeds = 3;
   std::vector<float> lambdas = {0.0f, 1e-2f};
   int batch = 32;
