@@ -30,9 +30,9 @@ Image violation_pair(const float* left, const float* right, int size,
 Image stack(const std::vector<Image>& images, int gap);
 
 struct Series {
-  std::string label;          // e.g. "lambda = 0"
-  std::vector<double> mean;   // per horizon 1 .. n
-  std::vector<double> spread; // per horizon: half-width of the band drawn (e.g. std over seeds)
+  std::string label;           // e.g. "lambda = 0"
+  std::vector<double> mean;    // per horizon 1 .. n
+  std::vector<double> spread;  // per horizon: half-width of the band drawn (e.g. std over seeds)
 };
 
 // Hausdorff distance against horizon, one line (and band) per series, to a PNG.
