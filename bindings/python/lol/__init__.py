@@ -1,0 +1,302 @@
+"""lol: the Lieb-Robinson locality loss, from Python, through lol's C ABI (ctypes; no compiled
+extension). NumPy entry points live here; PyTorch ones in ``lol.torch``.
+
+Arrays are float32 (B, C, H, W) in NCHW (default) or NHWC (``layout="nhwc"``); the static mask is
+(H, W); radius and sigma have one entry per sample. Options are keyword arguments named as in
+DESIGN.md: ``value_lo``, ``value_hi``, ``gradient_operator`` ("sobel" | "central"),
+``edge_threshold``, ``cone_sharpness``, ``sigma_gate``, ``lam`` (lambda), ``reduction``
+("mean" | "sum"), ``num_threads``, ``check_finite``. A library failure raises ``lol.LolError``
+carrying the library's message.
+"""
+
+import ctypes
+import numbers
+
+import numpy as np
+
+from . import _library
+
+__all__ = ["LolError", "loss", "edges", "dilate", "light_cone_radius", "MaskEstimator",
+           "RadiusHistogram", "version", "simd_target"]
+
+_lib = _library.declare(_library.load())
+
+_STATUS_NAMES = {1: "invalid argument", 2: "bad shape", 3: "non-finite input",
+                 4: "out of memory", 5: "internal error"}
+
+
+class LolError(RuntimeError):
+    """A status from the library, with its message (lol_last_error)."""
+
+    def __init__(self, status, message):
+        super().__init__(message)
+        self.status = status
+
+
+def _check(status):
+    if status != 0:
+        raise LolError(status, _lib.lol_last_error().decode("utf-8", "replace"))
+
+
+def version():
+    return _lib.lol_version_string().decode()
+
+
+def simd_target():
+    return _lib.lol_simd_target().decode()
+
+
+_LAYOUTS = {"nchw": 0, "nhwc": 1}
+_OPERATORS = {"sobel": 0, "central": 1}
+_REDUCTIONS = {"mean": 0, "sum": 1}
+_OPTION_NAMES = ("value_lo", "value_hi", "gradient_operator", "edge_threshold", "cone_sharpness",
+                 "sigma_gate", "lam", "reduction", "num_threads", "check_finite")
+
+
+def _options(**kwargs):
+    o = _library.Options()
+    _lib.lol_options_default(ctypes.byref(o))
+    for name, value in kwargs.items():
+        if name not in _OPTION_NAMES:
+            raise TypeError(f"unknown option {name!r}; the options are {', '.join(_OPTION_NAMES)}")
+        if name == "gradient_operator":
+            if value not in _OPERATORS:
+                raise ValueError(f"gradient_operator must be 'sobel' or 'central', not {value!r}")
+            o.gradient_operator = _OPERATORS[value]
+        elif name == "reduction":
+            if value not in _REDUCTIONS:
+                raise ValueError(f"reduction must be 'mean' or 'sum', not {value!r}")
+            o.reduction = _REDUCTIONS[value]
+        elif name in ("num_threads",):
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise TypeError(f"num_threads must be an int, not {type(value).__name__}")
+            o.num_threads = int(value)
+        elif name == "check_finite":
+            o.check_finite = 1 if bool(value) else 0
+        else:
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise TypeError(f"{name} must be a number, not {type(value).__name__}")
+            setattr(o, "lambda_" if name == "lam" else name, float(value))
+    return o
+
+
+def _frames(array, name, ndim=4):
+    """A C-contiguous float32 ndarray of `ndim` dimensions, or TypeError/ValueError naming it."""
+    if not isinstance(array, np.ndarray):
+        raise TypeError(f"{name} must be a numpy.ndarray, not {type(array).__name__}")
+    if array.dtype != np.float32:
+        raise TypeError(f"{name} must be float32, not {array.dtype}")
+    if array.ndim != ndim:
+        raise ValueError(f"{name} must have {ndim} dimensions, not {array.ndim} (shape "
+                         f"{tuple(array.shape)})")
+    return np.ascontiguousarray(array)
+
+
+def _shape(array, layout):
+    if layout not in _LAYOUTS:
+        raise ValueError(f"layout must be 'nchw' or 'nhwc', not {layout!r}")
+    b, x, y, z = array.shape
+    if layout == "nchw":
+        return _library.Shape(b, x, y, z, 0)
+    return _library.Shape(b, z, x, y, 1)
+
+
+def _fp(array):
+    return None if array is None else array.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
+
+
+def _ip(array):
+    return array.ctypes.data_as(ctypes.POINTER(ctypes.c_int32))
+
+
+def _per_sample(value, batch, name, integer):
+    """An int/float or a 1-d array of `batch` entries, as a contiguous int32/float32 array."""
+    if isinstance(value, numbers.Number) and not isinstance(value, bool):
+        if integer and not isinstance(value, numbers.Integral):
+            raise TypeError(f"{name} must be an int or an integer array, not {value!r}")
+        return np.full(batch, value, dtype=np.int32 if integer else np.float32)
+    array = np.asarray(value)
+    if integer and array.dtype.kind not in "iu":
+        raise TypeError(f"{name} must hold integers, not {array.dtype}")
+    if not integer and array.dtype.kind not in "fiu":
+        raise TypeError(f"{name} must hold numbers, not {array.dtype}")
+    if array.shape != (batch,):
+        raise ValueError(f"{name} must have shape ({batch},) (one entry per sample), not "
+                         f"{tuple(array.shape)}")
+    if integer and array.size and (array.min() < -2**31 or array.max() >= 2**31):
+        raise ValueError(f"{name} entries must fit in int32")
+    return np.ascontiguousarray(array, dtype=np.int32 if integer else np.float32)
+
+
+def _mask(mask, height, width):
+    if mask is None:
+        return None
+    m = _frames(mask, "mask", ndim=2)
+    if m.shape != (height, width):
+        raise ValueError(f"mask must have shape (H, W) = ({height}, {width}), not {m.shape}")
+    return m
+
+
+def loss(pred, prev, radius, sigma=None, mask=None, layout="nchw", grad=True, **options):
+    """L, per-sample emerge and vanish (unweighted), and dL/dpred (or None when grad=False)."""
+    pred = _frames(pred, "pred")
+    prev = _frames(prev, "prev")
+    if prev.shape != pred.shape:
+        raise ValueError(f"prev must have pred's shape {pred.shape}, not {prev.shape}")
+    shape = _shape(pred, layout)
+    radius = _per_sample(radius, shape.batch, "radius", integer=True)
+    sigma = None if sigma is None else _per_sample(sigma, shape.batch, "sigma", integer=False)
+    mask = _mask(mask, shape.height, shape.width)
+    o = _options(**options)
+    value = ctypes.c_float()
+    emerge = np.empty(shape.batch, np.float32)
+    vanish = np.empty(shape.batch, np.float32)
+    gradient = np.empty_like(pred) if grad else None
+    _check(_lib.lol_loss(ctypes.byref(o), ctypes.byref(shape), _fp(pred), _fp(prev), _fp(mask),
+                         _ip(radius), _fp(sigma), ctypes.byref(value), _fp(emerge), _fp(vanish),
+                         _fp(gradient)))
+    return value.value, emerge, vanish, gradient
+
+
+def edges(x, layout="nchw", **options):
+    """E(x), shaped like x."""
+    x = _frames(x, "x")
+    shape = _shape(x, layout)
+    out = np.empty_like(x)
+    _check(_lib.lol_edges(ctypes.byref(_options(**options)), ctypes.byref(shape), _fp(x), _fp(out)))
+    return out
+
+
+def dilate(a, radius, layout="nchw"):
+    """Dilate_radius(a), shaped like a."""
+    a = _frames(a, "a")
+    if isinstance(radius, bool) or not isinstance(radius, numbers.Integral):
+        raise TypeError(f"radius must be an int, not {type(radius).__name__}")
+    shape = _shape(a, layout)
+    out = np.empty_like(a)
+    _check(_lib.lol_dilate(ctypes.byref(shape), _fp(a), int(radius), _fp(out)))
+    return out
+
+
+def _radius_options(quantile=1.0, mask_threshold=0.5, symmetric=False, max_radius=-1):
+    o = _library.RadiusOptions()
+    _lib.lol_radius_options_default(ctypes.byref(o))
+    o.quantile = float(quantile)
+    o.mask_threshold = float(mask_threshold)
+    o.symmetric = 1 if symmetric else 0
+    o.max_radius = int(max_radius)
+    return o
+
+
+def light_cone_radius(prev, next, mask=None, layout="nchw", quantile=1.0, mask_threshold=0.5,
+                      symmetric=False, max_radius=-1, **options):
+    """r_t per transition prev[b] -> next[b] (int32 array of B entries)."""
+    prev = _frames(prev, "prev")
+    next = _frames(next, "next")
+    if next.shape != prev.shape:
+        raise ValueError(f"next must have prev's shape {prev.shape}, not {next.shape}")
+    shape = _shape(prev, layout)
+    mask = _mask(mask, shape.height, shape.width)
+    ro = _radius_options(quantile, mask_threshold, symmetric, max_radius)
+    out = np.empty(shape.batch, np.int32)
+    _check(_lib.lol_light_cone_radius(ctypes.byref(_options(**options)), ctypes.byref(ro),
+                                      ctypes.byref(shape), _fp(prev), _fp(next), _fp(mask),
+                                      _ip(out)))
+    return out
+
+
+class RadiusHistogram:
+    """A mergeable histogram of radii with a quantile query (the dataset radius)."""
+
+    def __init__(self):
+        handle = ctypes.c_void_p()
+        _check(_lib.lol_radius_histogram_create(ctypes.byref(handle)))
+        self._handle = handle
+
+    def __del__(self):
+        if getattr(self, "_handle", None):
+            _lib.lol_radius_histogram_destroy(self._handle)
+            self._handle = None
+
+    def add(self, radii):
+        radii = np.ascontiguousarray(np.atleast_1d(radii), dtype=np.int32)
+        _check(_lib.lol_radius_histogram_add(self._handle, _ip(radii), radii.size))
+
+    def merge(self, other):
+        _check(_lib.lol_radius_histogram_merge(self._handle, other._handle))
+
+    def quantile(self, q):
+        out = ctypes.c_int32()
+        _check(_lib.lol_radius_histogram_quantile(self._handle, float(q), ctypes.byref(out)))
+        return out.value
+
+    @property
+    def total(self):
+        out = ctypes.c_int64()
+        _check(_lib.lol_radius_histogram_total(self._handle, ctypes.byref(out)))
+        return out.value
+
+
+class MaskEstimator:
+    """The static-source mask accumulator: add batches of transitions, merge shards, save/load,
+    finalize into M. Options as in DESIGN.md: reference_radius (-1), reference_quantile, rate_lo,
+    rate_hi, min_value, min_count."""
+
+    def __init__(self, height, width, _handle=None, **mask_options):
+        self.height, self.width = int(height), int(width)
+        if _handle is not None:
+            self._handle = _handle
+            return
+        o = _library.MaskOptions()
+        _lib.lol_mask_options_default(ctypes.byref(o))
+        for name, value in mask_options.items():
+            if not hasattr(o, name) or name == "struct_size":
+                raise TypeError(f"unknown mask option {name!r}")
+            setattr(o, name, value)
+        handle = ctypes.c_void_p()
+        _check(_lib.lol_mask_estimator_create(ctypes.byref(o), self.height, self.width,
+                                              ctypes.byref(handle)))
+        self._handle = handle
+
+    def __del__(self):
+        if getattr(self, "_handle", None):
+            _lib.lol_mask_estimator_destroy(self._handle)
+            self._handle = None
+
+    def add(self, prev, next, layout="nchw", **options):
+        prev = _frames(prev, "prev")
+        next = _frames(next, "next")
+        if next.shape != prev.shape:
+            raise ValueError(f"next must have prev's shape {prev.shape}, not {next.shape}")
+        shape = _shape(prev, layout)
+        _check(_lib.lol_mask_estimator_add(self._handle, ctypes.byref(_options(**options)),
+                                           ctypes.byref(shape), _fp(prev), _fp(next)))
+
+    def merge(self, other):
+        _check(_lib.lol_mask_estimator_merge(self._handle, other._handle))
+
+    def save(self):
+        size = ctypes.c_size_t()
+        _check(_lib.lol_mask_estimator_save(self._handle, None, 0, ctypes.byref(size)))
+        buffer = ctypes.create_string_buffer(size.value)
+        _check(_lib.lol_mask_estimator_save(self._handle, buffer, size.value, ctypes.byref(size)))
+        return buffer.raw[:size.value]
+
+    @classmethod
+    def load(cls, data):
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            raise TypeError(f"data must be bytes, not {type(data).__name__}")
+        data = bytes(data)
+        handle = ctypes.c_void_p()
+        _check(_lib.lol_mask_estimator_load(data, len(data), ctypes.byref(handle)))
+        # The sizes are in the buffer's header: read them back through finalize's shape.
+        height = int.from_bytes(data[16:24], "little")
+        width = int.from_bytes(data[24:32], "little")
+        return cls(height, width, _handle=handle)
+
+    def finalize(self):
+        """(M as a float32 (H, W) array, the reference radius used)."""
+        mask = np.empty((self.height, self.width), np.float32)
+        radius = ctypes.c_int32()
+        _check(_lib.lol_mask_estimator_finalize(self._handle, _fp(mask), ctypes.byref(radius)))
+        return mask, radius.value

@@ -1,0 +1,83 @@
+"""lol for PyTorch: the locality loss as a differentiable function of the prediction.
+
+    import lol.torch
+    L = lol.torch.locality_loss(pred, prev, radius, sigma=sigma, mask=mask)   # 0-dim tensor
+    (edm_loss + L).backward()                                                 # dL/dpred flows
+
+Inputs are float32 CPU tensors (B, C, H, W) (``layout="nhwc"`` for channels-last data);
+non-contiguous ones are made contiguous. ``radius`` is an int or a per-sample integer tensor,
+``sigma`` a float or a per-sample tensor (the noise level of each sample, for the gate), ``mask``
+an (H, W) tensor in [0, 1]. Options are DESIGN.md's names (``lam`` for lambda). The library
+computes the value and the gradient in one call; backward returns that gradient times the
+incoming one.
+"""
+
+import numpy as np
+import torch
+
+import lol as _lol
+
+__all__ = ["locality_loss", "light_cone_radius", "MaskEstimator", "RadiusHistogram"]
+
+MaskEstimator = _lol.MaskEstimator
+RadiusHistogram = _lol.RadiusHistogram
+
+
+def _frames(tensor, name, ndim=4):
+    if not isinstance(tensor, torch.Tensor):
+        raise TypeError(f"{name} must be a torch.Tensor, not {type(tensor).__name__}")
+    if tensor.dtype != torch.float32:
+        raise TypeError(f"{name} must be float32, not {tensor.dtype}")
+    if tensor.device.type != "cpu":
+        raise TypeError(f"{name} must be on the CPU, not {tensor.device} (lol runs on the CPU; "
+                        f"move it with .cpu())")
+    if tensor.dim() != ndim:
+        raise ValueError(f"{name} must have {ndim} dimensions, not {tensor.dim()} (shape "
+                         f"{tuple(tensor.shape)})")
+    return tensor.detach().contiguous().numpy()
+
+
+def _per_sample(value, name):
+    if isinstance(value, torch.Tensor):
+        if value.device.type != "cpu":
+            raise TypeError(f"{name} must be on the CPU, not {value.device}")
+        return value.detach().contiguous().numpy()
+    return value
+
+
+class _LocalityLoss(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, pred, prev, radius, sigma, mask, layout, options):
+        p = _frames(pred, "pred")
+        q = _frames(prev, "prev")
+        m = None if mask is None else _frames(mask, "mask", ndim=2)
+        value, _, _, grad = _lol.loss(p, q, _per_sample(radius, "radius"),
+                                      sigma=None if sigma is None else _per_sample(sigma, "sigma"),
+                                      mask=m, layout=layout, grad=pred.requires_grad, **options)
+        if grad is not None:
+            ctx.save_for_backward(torch.from_numpy(grad))
+        ctx.has_grad = grad is not None
+        return pred.new_tensor(value)
+
+    @staticmethod
+    def backward(ctx, grad_output):
+        if not ctx.has_grad:
+            return (None,) * 7
+        (grad,) = ctx.saved_tensors
+        return grad * grad_output, None, None, None, None, None, None
+
+
+def locality_loss(pred, prev, radius, sigma=None, mask=None, layout="nchw", **options):
+    """L as a 0-dim tensor, differentiable with respect to ``pred``."""
+    if prev is not None and isinstance(prev, torch.Tensor) and prev.requires_grad:
+        prev = prev.detach()  # data: the loss has no gradient with respect to it
+    return _LocalityLoss.apply(pred, prev, radius, sigma, mask, layout, options)
+
+
+def light_cone_radius(prev, next, mask=None, layout="nchw", **options):
+    """r_t per transition, as an int32 tensor of B entries."""
+    p = _frames(prev, "prev")
+    n = _frames(next, "next")
+    m = None if mask is None else _frames(mask, "mask", ndim=2)
+    return torch.from_numpy(np.asarray(_lol.light_cone_radius(p, n, mask=m, layout=layout,
+                                                              **options)))
