@@ -588,7 +588,9 @@ int main(int argc, char** argv) {
   for (const RunResult& r : results)
     by_lambda[r.lambda].push_back(&r);
   std::vector<lol_trainer::Series> series;
-  for (const auto& [lambda, runs] : by_lambda) {
+  for (const auto& entry : by_lambda) {
+    const float lambda = entry.first;
+    const auto& runs = entry.second;  // not a structured binding: lambdas capture it (clang 14)
     lol_trainer::Series s;
     s.label = "lambda = " + lambda_name(lambda);
     for (int h = 0; h < st.horizon; ++h) {
@@ -652,7 +654,9 @@ int main(int argc, char** argv) {
   md << "| lambda | one-step acausal mass | Hausdorff h=1 | h=5 | h=10 | h=15 | mean h=1..15 | "
         "held-out EDM loss | LoL share of step |\n|---|---|---|---|---|---|---|---|---|\n";
   std::map<float, std::map<std::string, Stats>> table;
-  for (const auto& [lambda, runs] : by_lambda) {
+  for (const auto& entry : by_lambda) {
+    const float lambda = entry.first;
+    const auto& runs = entry.second;  // not a structured binding: lambdas capture it (clang 14)
     auto column = [&](auto get) {
       std::vector<double> v;
       for (const RunResult* r : runs)
