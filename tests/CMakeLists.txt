@@ -63,6 +63,7 @@ add_test(NAME trainer_tests COMMAND lol_trainer_tests)
 # A --quick run of the reference trainer writes a well-formed report (2 lambdas x 1 seed).
 add_executable(lol_check_report trainer/check_report.cpp)
 target_link_libraries(lol_check_report PRIVATE nlohmann_json::nlohmann_json)
+target_compile_features(lol_check_report PRIVATE cxx_std_17)
 lol_own_code(lol_check_report)
 add_test(NAME trainer_quick_run
          COMMAND lol_reference_trainer --quick --out ${CMAKE_CURRENT_BINARY_DIR}/quick_report)
