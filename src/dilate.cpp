@@ -14,9 +14,13 @@ namespace kernels {
 
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   const int64_t vertical = radius < height - 1 ? radius : height - 1;
-  // Row maxima, the row buffers, and van Herk's four column planes when the column pass uses it.
-  return height * width + 6 * width + 2 * kDirectMaxRadius +
-         (vertical > kDirectMaxRadius ? 4 * height * width : 0);
+  const int64_t horizontal = radius < width - 1 ? radius : width - 1;
+  const int64_t n = height * width;
+  // Row maxima, the row buffers, van Herk's four planes when either pass uses it, and the three
+  // transposed planes (input, maxima, indices) of a van Herk row pass.
+  return n + 6 * width + 2 * kDirectMaxRadius +
+         (vertical > kDirectMaxRadius || horizontal > kDirectMaxRadius ? 4 * n : 0) +
+         (horizontal > kDirectMaxRadius ? 3 * n : 0);
 }
 
 }  // namespace kernels

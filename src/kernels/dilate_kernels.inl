@@ -6,7 +6,8 @@
 // column, gives the lexicographically smallest (row, column) of the 2-D window: the tie rule.
 // Each pass scans the window directly for r <= kDirectMaxRadius, and otherwise uses van Herk /
 // Gil-Werman: blocks of k = 2r + 1 with a running maximum forward (g) and backward (h), so any
-// clipped window [a, b] is max(h[a], g[b]) and the cost does not depend on r.
+// clipped window [a, b] is max(h[a], g[b]) and the cost does not depend on r. Van Herk runs
+// vectorised along rows; the row pass does it on the transposed plane.
 //
 // Comparisons are strict (v > best) going forward and non-strict (v >= best) going backward, so
 // that among equal values the smallest index wins.
@@ -40,51 +41,6 @@ inline void dilate_row_direct(const float* row, int64_t w, int64_t r, float* out
     // Only the left padding can win a tie (with -inf values); the clamp maps it to column 0.
     const int64_t col = j - r + static_cast<int64_t>(offsets[j]);
     argcol[j] = index_bits(min_i64(max_i64(col, max_i64(j - r, 0)), min_i64(j + r, w - 1)));
-  }
-}
-
-// Row pass, van Herk / Gil-Werman, any r >= 1. g, h, gi, hi: w floats each.
-inline void dilate_row_van_herk(const float* row, int64_t w, int64_t r, float* out, float* argcol,
-                                float* g, float* h, float* gi, float* hi) noexcept {
-  const int64_t k = 2 * r + 1;
-  for (int64_t start = 0; start < w; start += k) {
-    const int64_t end = min_i64(start + k, w) - 1;
-    g[start] = row[start];
-    h[end] = row[end];
-    if (argcol) {
-      gi[start] = index_bits(start);
-      hi[end] = index_bits(end);
-      for (int64_t j = start + 1; j <= end; ++j) {
-        const bool greater = row[j] > g[j - 1];
-        g[j] = greater ? row[j] : g[j - 1];
-        gi[j] = greater ? index_bits(j) : gi[j - 1];
-      }
-      for (int64_t j = end - 1; j >= start; --j) {
-        const bool at_least = row[j] >= h[j + 1];
-        h[j] = at_least ? row[j] : h[j + 1];
-        hi[j] = at_least ? index_bits(j) : hi[j + 1];
-      }
-    } else {
-      // The same selections as above (max keeps its second operand on ties), branch-free.
-      for (int64_t j = start + 1; j <= end; ++j)
-        g[j] = ScalarOps::max(row[j], g[j - 1]);
-      for (int64_t j = end - 1; j >= start; --j)
-        h[j] = ScalarOps::max(h[j + 1], row[j]);
-    }
-  }
-  // Window [a, b], a = max(j - r, 0), b = min(j + r, w - 1). It lies in one block when a starts a
-  // block (then it is g[b]) or when it is clipped at the right inside the last block (then h[a]);
-  // otherwise it spans two blocks: max(h[a], g[b]), h winning ties (it holds the smaller indices).
-  // a % k is tracked incrementally: no division per pixel.
-  const int64_t last_block = ((w - 1) / k) * k;
-  int64_t a_mod = 0;
-  for (int64_t j = 0; j < w; ++j) {
-    if (j - r > 0) a_mod = a_mod + 1 == k ? 0 : a_mod + 1;
-    const int64_t a = max_i64(j - r, 0), b = min_i64(j + r, w - 1);
-    const bool one_block = a_mod == 0 || (b == w - 1 && a >= last_block);
-    const bool take_h = one_block ? a_mod != 0 : h[a] >= g[b];
-    out[j] = take_h ? h[a] : g[b];
-    if (argcol) argcol[j] = take_h ? hi[a] : gi[b];
   }
 }
 
@@ -179,6 +135,20 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
   }
 }
 
+// out (w x h) = the transpose of in (h x w); 8 x 8 tiles keep both sides in cache lines.
+inline void transpose(const float* in, int64_t h, int64_t w, float* out) noexcept {
+  constexpr int64_t kTile = 8;
+  for (int64_t i0 = 0; i0 < h; i0 += kTile) {
+    for (int64_t j0 = 0; j0 < w; j0 += kTile) {
+      const int64_t i1 = min_i64(i0 + kTile, h), j1 = min_i64(j0 + kTile, w);
+      for (int64_t i = i0; i < i1; ++i) {
+        for (int64_t j = j0; j < j1; ++j)
+          out[j * h + i] = in[i * w + j];
+      }
+    }
+  }
+}
+
 inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, float* out,
                          float* argcol, float* argrow, float* scratch) noexcept {
   const int64_t rh = min_i64(radius, w - 1);  // a window of r >= w - 1 already spans the row
@@ -200,8 +170,21 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
     } else if (rh <= kDirectMaxRadius) {
       dilate_row_direct(row, w, rh, t_row, col_row, rows, rows + w + 2 * kDirectMaxRadius);
     } else {
-      dilate_row_van_herk(row, w, rh, t_row, col_row, rows, rows + w, rows + 2 * w, rows + 3 * w);
+      break;  // large r: all rows at once below, vectorised on the transposed plane
     }
+  }
+  if (rh > kDirectMaxRadius) {
+    // The row pass is the column pass of the transposed plane: van Herk vectorised along what
+    // were the columns, its smallest-row tie rule the smallest column here.
+    float* a_t = rows + 6 * w + 2 * kDirectMaxRadius + 4 * h * w;
+    float* t_t = a_t + h * w;
+    float* index_t = t_t + h * w;
+    float* planes = rows + 6 * w + 2 * kDirectMaxRadius;
+    transpose(a, h, w, a_t);
+    dilate_columns_van_herk(a_t, w, h, rh, t_t, argcol ? index_t : nullptr, planes, planes + h * w,
+                            planes + 2 * h * w, planes + 3 * h * w);
+    transpose(t_t, w, h, t);
+    if (argcol) transpose(index_t, w, h, argcol);
   }
   // Column pass.
   if (rv == 0) {

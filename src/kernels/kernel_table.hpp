@@ -21,7 +21,7 @@ struct EdgeParams {
 
 // Radii up to this use the direct window scan; larger ones van Herk / Gil-Werman (3 compares per
 // pixel and pass, whatever r).
-inline constexpr int64_t kDirectMaxRadius = 3;
+inline constexpr int64_t kDirectMaxRadius = 6;
 
 // Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
 inline int64_t edges_scratch(int64_t width) {
