@@ -1,9 +1,12 @@
 #include "check.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
+
+#include "parallel.hpp"
 
 namespace lol::detail {
 
@@ -115,12 +118,37 @@ void check_radius(const char* api, int64_t radius, const char* name) {
   }
 }
 
-void check_finite(const char* api, const float* data, int64_t count, const char* name) {
-  // Branch-free scan first (vectorisable); locate the culprit only on failure.
-  bool all_finite = true;
-  for (int64_t k = 0; k < count; ++k)
-    all_finite &= std::isfinite(data[k]);
-  if (all_finite) return;
+namespace {
+// A branch-free scan of the exponent bits (the compiler vectorises it). NaN and Inf are the
+// floats whose exponent bits are all ones.
+bool all_finite(const float* data, int64_t count) noexcept {
+  uint32_t any_nonfinite = 0;
+  for (int64_t k = 0; k < count; ++k) {
+    uint32_t bits;
+    std::memcpy(&bits, data + k, sizeof bits);
+    any_nonfinite |= static_cast<uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return any_nonfinite == 0;
+}
+}  // namespace
+
+void check_finite(const char* api, const float* data, int64_t count, const char* name,
+                  int workers) {
+  constexpr int64_t kChunk = int64_t{1} << 16;
+  const int64_t chunks = (count + kChunk - 1) / kChunk;
+  if (workers > 1 && chunks > 1) {
+    std::atomic<bool> bad{false};
+    parallel_for(chunks, workers < chunks ? workers : static_cast<int>(chunks),
+                 [&](int64_t chunk, int) {
+                   const int64_t start = chunk * kChunk;
+                   const int64_t n = count - start < kChunk ? count - start : kChunk;
+                   if (!all_finite(data + start, n)) bad.store(true, std::memory_order_relaxed);
+                 });
+    if (!bad.load()) return;
+  } else if (all_finite(data, count)) {
+    return;
+  }
+  // Locate the culprit only on failure: the first one, whatever the thread count.
   for (int64_t k = 0; k < count; ++k) {
     if (!std::isfinite(data[k])) {
       fail(Status::nonfinite, api,

@@ -28,8 +28,10 @@ void check_options(const char* api, const Options& options);
 void check_not_null(const char* api, const void* pointer, const char* name);
 void check_radius(const char* api, int64_t radius, const char* name);
 
-// Status::nonfinite naming the first NaN/Inf element, its index and value.
-void check_finite(const char* api, const float* data, int64_t count, const char* name);
+// Status::nonfinite naming the first NaN/Inf element, its index and value. With workers > 1 the
+// scan is split over threads (large tensors); the message is the same.
+void check_finite(const char* api, const float* data, int64_t count, const char* name,
+                  int workers = 1);
 
 // A buffer an entry point reads or writes; null buffers are skipped.
 struct Buffer {

@@ -60,8 +60,9 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
   check_no_overlap(api, {{radius, shape.batch * static_cast<int64_t>(sizeof(int32_t)), "radius"}},
                    {{prev, count * f, "prev"}, {next, count * f, "next"}, {mask, n * f, "mask"}});
   if (options.check_finite) {
-    check_finite(api, prev, count, "prev");
-    check_finite(api, next, count, "next");
+    const int workers = worker_count(options.num_threads, shape.batch * shape.channels);
+    check_finite(api, prev, count, "prev", workers);
+    check_finite(api, next, count, "next", workers);
   }
   check_mask_values(api, mask, n, options.check_finite);
 

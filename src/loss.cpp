@@ -51,8 +51,9 @@ void check_loss_inputs(const char* api, const Options& options, const Shape& sha
     }
   }
   if (options.check_finite) {
-    check_finite(api, in.pred, count, "pred");
-    check_finite(api, in.prev, count, "prev");
+    const int workers = worker_count(options.num_threads, shape.batch * shape.channels);
+    check_finite(api, in.pred, count, "pred", workers);
+    check_finite(api, in.prev, count, "prev", workers);
     if (in.mask) check_finite(api, in.mask, n, "mask");
     if (in.sigma) check_finite(api, in.sigma, b, "sigma");
   }

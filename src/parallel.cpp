@@ -1,6 +1,10 @@
 #include "parallel.hpp"
 
+#include <unistd.h>
+
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -16,26 +20,141 @@ int worker_count(int32_t num_threads, int64_t items) noexcept {
   return workers < 1 ? 1 : static_cast<int>(workers);
 }
 
-void parallel_for(int64_t items, int workers, const std::function<void(int64_t, int)>& body) {
+namespace {
+
+// One job: items handed out by an atomic counter; each claimed item is done exactly once.
+struct Job {
+  int64_t items = 0;
+  const std::function<void(int64_t, int)>* body = nullptr;
   std::atomic<int64_t> next{0};
-  auto work = [&](int worker) {
+
+  void work(int worker) {
     for (int64_t item = next.fetch_add(1); item < items; item = next.fetch_add(1)) {
-      body(item, worker);
-    }
-  };
-  std::vector<std::thread> threads;
-  if (workers > 1) {
-    try {
-      threads.reserve(static_cast<size_t>(workers - 1));
-      for (int worker = 1; worker < workers; ++worker)
-        threads.emplace_back(work, worker);
-    } catch (...) {
-      // Fewer threads than asked for: the ones running, and this one, share all the items.
+      (*body)(item, worker);
     }
   }
-  work(0);
+};
+
+// Threads kept between calls, so that a call costs a wake-up, not a thread start. One job at a
+// time: a call that finds the pool busy (another thread's lol call) starts threads of its own.
+class Pool {
+ public:
+  explicit Pool(int threads) {
+    for (int t = 0; t < threads; ++t)
+      threads_.emplace_back([this] { loop(); });
+  }
+  ~Pool() {
+    {
+      const std::lock_guard<std::mutex> guard(lock_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& t : threads_)
+      t.join();
+  }
+  int size() const { return static_cast<int>(threads_.size()); }
+
+  // Runs the job on `helpers` pool threads and the caller; false if the pool is busy.
+  bool run(Job& job, int helpers) {
+    std::unique_lock<std::mutex> busy(use_, std::try_to_lock);
+    if (!busy.owns_lock()) return false;
+    {
+      const std::lock_guard<std::mutex> guard(lock_);
+      job_ = &job;
+      wanted_ = helpers;
+      joined_ = 0;
+      running_ = 0;
+      ++generation_;
+    }
+    wake_.notify_all();
+    job.work(0);
+    std::unique_lock<std::mutex> guard(lock_);
+    // Every item is claimed once the caller runs out: late helpers need not join. Those that did
+    // must leave before the job (on this stack) ends.
+    wanted_ = 0;
+    done_.wait(guard, [&] { return running_ == 0; });
+    job_ = nullptr;
+    return true;
+  }
+
+ private:
+  void loop() {
+    uint64_t seen = 0;
+    std::unique_lock<std::mutex> guard(lock_);
+    for (;;) {
+      wake_.wait(guard, [&] { return stop_ || (generation_ != seen && wanted_ > 0); });
+      if (stop_) return;
+      seen = generation_;
+      --wanted_;
+      ++running_;
+      const int worker = ++joined_;  // 1 .. helpers: the job's per-worker buffers
+      Job* job = job_;
+      guard.unlock();
+      job->work(worker);
+      guard.lock();
+      --running_;
+      if (running_ == 0) done_.notify_all();
+    }
+  }
+
+  std::mutex use_;   // held by the one call using the pool
+  std::mutex lock_;  // guards the fields below
+  std::condition_variable wake_, done_;
+  Job* job_ = nullptr;
+  int wanted_ = 0, joined_ = 0, running_ = 0;
+  uint64_t generation_ = 0;
+  bool stop_ = false;
+  std::vector<std::thread> threads_;
+};
+
+// The process's pool, made on first use with one thread fewer than the cores. A forked child has
+// none of its parent's threads: it makes its own (the parent's object is left alone).
+Pool* pool() {
+  static std::mutex creating;
+  static Pool* instance = nullptr;
+  static pid_t owner = 0;
+  const std::lock_guard<std::mutex> guard(creating);
+  if (instance == nullptr || owner != getpid()) {
+    const unsigned cores = std::thread::hardware_concurrency();
+    try {
+      instance = new Pool(cores > 1 ? static_cast<int>(cores) - 1 : 0);  // lives for the process
+    } catch (...) {
+      instance = nullptr;
+      return nullptr;
+    }
+    owner = getpid();
+  }
+  return instance;
+}
+
+void run_on_new_threads(Job& job, int workers) {
+  std::vector<std::thread> threads;
+  try {
+    threads.reserve(static_cast<size_t>(workers - 1));
+    for (int worker = 1; worker < workers; ++worker) {
+      threads.emplace_back([&job, worker] { job.work(worker); });
+    }
+  } catch (...) {
+    // Fewer threads than asked for: the ones running, and this one, share all the items.
+  }
+  job.work(0);
   for (auto& thread : threads)
     thread.join();
+}
+
+}  // namespace
+
+void parallel_for(int64_t items, int workers, const std::function<void(int64_t, int)>& body) {
+  Job job;
+  job.items = items;
+  job.body = &body;
+  if (workers <= 1 || items <= 1) {
+    job.work(0);
+    return;
+  }
+  Pool* p = pool();
+  if (p != nullptr && workers - 1 <= p->size() && p->run(job, workers - 1)) return;
+  run_on_new_threads(job, workers);
 }
 
 }  // namespace lol::detail

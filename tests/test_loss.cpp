@@ -8,6 +8,7 @@
 
 #include <cstring>
 #include <random>
+#include <thread>
 
 #include "reference.hpp"
 
@@ -362,6 +363,34 @@ TEST(Loss, BadRadiusThrowsAndWritesNothing) {
     EXPECT_EQ(v, 9.0f);
   for (float v : emerge)
     EXPECT_EQ(v, 9.0f);
+}
+
+}  // namespace
+
+namespace {
+
+// Calls from several threads at once (each asking for threads of its own: the pool serves one
+// call at a time, the others start their own) give the serial results bit for bit.
+TEST(Loss, ConcurrentCallsGiveTheSerialResults) {
+  Case k = make_case({6, 3, 20, 22}, {1, 2, 4, 8, 3, 0});
+  const Batch batch = make_batch(k, 21);
+  const Result serial = run(k, batch, lol::Layout::nchw, 1);
+  std::vector<Result> results(6);
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < results.size(); ++t) {
+    threads.emplace_back([&, t] {
+      for (int repeat = 0; repeat < 5; ++repeat) {
+        results[t] = run(k, batch, lol::Layout::nchw, static_cast<int32_t>(t % 3));
+      }
+    });
+  }
+  for (auto& thread : threads)
+    thread.join();
+  for (const Result& r : results) {
+    EXPECT_EQ(0, std::memcmp(&r.loss, &serial.loss, sizeof(float)));
+    EXPECT_EQ(r.emerge, serial.emerge);
+    EXPECT_EQ(0, std::memcmp(r.grad.data(), serial.grad.data(), r.grad.size() * sizeof(float)));
+  }
 }
 
 }  // namespace
