@@ -1,32 +1,48 @@
 // Google Benchmark suite: each operator and the fused loss (value alone, value and gradient) on
-// DIAMOND's Atari batch (32, 3, 64, 64) at r = 1, 2, 4, 8, on 1 and 2 threads. Bytes processed
-// count what must stream: the inputs read and the outputs written.
+// DIAMOND's Atari batch (32, 3, 64, 64) at r = 1, 2, 4, 8, and on (8, 3, 256, 256) and
+// (1, 3, 1024, 1024) at r = 4, on 1 and 2 threads. LOL_SIMD selects the target of a run. Bytes
+// processed count what must stream: the inputs read and the outputs written.
 #include <benchmark/benchmark.h>
 
 #include <lol/lol.hpp>
 
+#include <map>
 #include <random>
 #include <vector>
 
 namespace {
 
-constexpr int64_t kB = 32, kC = 3, kH = 64, kW = 64, kCount = kB * kC * kH * kW;
+// The benchmarked shapes, by index (the first benchmark argument).
+const lol::Shape kShapes[] = {{32, 3, 64, 64, lol::Layout::nchw},
+                              {8, 3, 256, 256, lol::Layout::nchw},
+                              {1, 3, 1024, 1024, lol::Layout::nchw}};
 
-// Sprite-like frames: a few rectangles on a background, plus a little noise.
-std::vector<float> frames(uint32_t seed, int shift) {
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> pos(0, 56), size(3, 12);
+int64_t count(const lol::Shape& s) {
+  return s.batch * s.channels * s.height * s.width;
+}
+
+// Sprite-like frames: rectangles on a background, plus a little noise; cached per shape.
+const std::vector<float>& frames(int shape, int shift) {
+  static std::map<std::pair<int, int>, std::vector<float>> cache;
+  auto& x = cache[{shape, shift}];
+  if (!x.empty()) return x;
+  const lol::Shape& s = kShapes[shape];
+  std::mt19937 rng(static_cast<uint32_t>(shape + 1));
+  const int64_t h = s.height, w = s.width;
+  std::uniform_int_distribution<int64_t> pos(0, h - h / 8), size(h / 20 + 2, h / 5);
   std::uniform_real_distribution<float> value(-1.0f, 1.0f);
   std::normal_distribution<float> noise(0.0f, 0.02f);
-  std::vector<float> x(kCount, -1.0f);
-  for (int64_t b = 0; b < kB; ++b) {
-    for (int s = 0; s < 6; ++s) {
-      const int top = pos(rng), left = pos(rng), h = size(rng), w = size(rng);
-      for (int64_t c = 0; c < kC; ++c) {
+  x.assign(static_cast<size_t>(count(s)), -1.0f);
+  for (int64_t b = 0; b < s.batch; ++b) {
+    for (int k = 0; k < 6; ++k) {
+      const int64_t top = pos(rng), left = pos(rng), sh = size(rng), sw = size(rng);
+      for (int64_t c = 0; c < s.channels; ++c) {
         const float v = value(rng);
-        for (int i = top; i < top + h && i < kH; ++i)
-          for (int j = left + shift; j < left + shift + w && j < kW; ++j)
-            if (j >= 0) x[((b * kC + c) * kH + i) * kW + j] = v;
+        for (int64_t i = top; i < top + sh && i < h; ++i) {
+          for (int64_t j = left + shift; j < left + shift + sw && j < w; ++j) {
+            x[static_cast<size_t>(((b * s.channels + c) * h + i) * w + j)] = v;
+          }
+        }
       }
     }
   }
@@ -35,49 +51,47 @@ std::vector<float> frames(uint32_t seed, int shift) {
   return x;
 }
 
-const lol::Shape kShape{kB, kC, kH, kW, lol::Layout::nchw};
-
-void set_counters(benchmark::State& state, int64_t bytes) {
-  state.SetBytesProcessed(state.iterations() * bytes);
-  state.SetItemsProcessed(state.iterations() * kCount);
+void set_counters(benchmark::State& state, const lol::Shape& s, int64_t tensors) {
+  state.SetBytesProcessed(state.iterations() * tensors * count(s) * 4);
+  state.SetItemsProcessed(state.iterations() * count(s));
   state.SetLabel(lol::simd_target());
 }
 
 void BM_Edges(benchmark::State& state) {
-  const auto x = frames(1, 0);
-  std::vector<float> e(kCount);
-  lol::Options o;
-  o.num_threads = static_cast<int32_t>(state.range(0));
-  for (auto _ : state) {
-    lol::edges(o, kShape, x.data(), e.data());
-    benchmark::DoNotOptimize(e.data());
-  }
-  set_counters(state, 2 * kCount * 4);
-}
-BENCHMARK(BM_Edges)->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime();
-
-void BM_Dilate(benchmark::State& state) {
-  const auto x = frames(2, 0);
-  std::vector<float> out(kCount);
-  const auto r = static_cast<int32_t>(state.range(0));
-  for (auto _ : state) {
-    lol::dilate(kShape, x.data(), r, out.data(), static_cast<int32_t>(state.range(1)));
-    benchmark::DoNotOptimize(out.data());
-  }
-  set_counters(state, 2 * kCount * 4);
-}
-BENCHMARK(BM_Dilate)
-    ->ArgNames({"r", "threads"})
-    ->ArgsProduct({{1, 2, 4, 8}, {1, 2}})
-    ->UseRealTime();
-
-void BM_Loss(benchmark::State& state) {
-  const auto prev = frames(3, 0), pred = frames(3, 2);
-  const bool with_grad = state.range(2) != 0;
-  std::vector<float> grad(kCount);
-  std::vector<int32_t> radius(kB, static_cast<int32_t>(state.range(0)));
+  const lol::Shape& s = kShapes[state.range(0)];
+  const auto& x = frames(static_cast<int>(state.range(0)), 0);
+  std::vector<float> e(x.size());
   lol::Options o;
   o.num_threads = static_cast<int32_t>(state.range(1));
+  for (auto _ : state) {
+    lol::edges(o, s, x.data(), e.data());
+    benchmark::DoNotOptimize(e.data());
+  }
+  set_counters(state, s, 2);
+}
+
+void BM_Dilate(benchmark::State& state) {
+  const lol::Shape& s = kShapes[state.range(0)];
+  const auto& x = frames(static_cast<int>(state.range(0)), 0);
+  std::vector<float> out(x.size());
+  const auto r = static_cast<int32_t>(state.range(1));
+  for (auto _ : state) {
+    lol::dilate(s, x.data(), r, out.data(), static_cast<int32_t>(state.range(2)));
+    benchmark::DoNotOptimize(out.data());
+  }
+  set_counters(state, s, 2);
+}
+
+void BM_Loss(benchmark::State& state) {
+  const int shape = static_cast<int>(state.range(0));
+  const lol::Shape& s = kShapes[shape];
+  const auto& prev = frames(shape, 0);
+  const auto& pred = frames(shape, 2);
+  const bool with_grad = state.range(3) != 0;
+  std::vector<float> grad(prev.size());
+  std::vector<int32_t> radius(static_cast<size_t>(s.batch), static_cast<int32_t>(state.range(1)));
+  lol::Options o;
+  o.num_threads = static_cast<int32_t>(state.range(2));
   lol::LossInputs in;
   in.pred = pred.data();
   in.prev = prev.data();
@@ -85,14 +99,42 @@ void BM_Loss(benchmark::State& state) {
   lol::LossOutputs out;
   out.grad_pred = with_grad ? grad.data() : nullptr;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(lol::loss(o, kShape, in, out));
+    benchmark::DoNotOptimize(lol::loss(o, s, in, out));
     benchmark::ClobberMemory();
   }
-  set_counters(state, (with_grad ? 3 : 2) * kCount * 4);
+  set_counters(state, s, with_grad ? 3 : 2);
 }
+
+void atari_and_large(benchmark::internal::Benchmark* b, bool loss) {
+  for (int threads : {1, 2}) {
+    for (int r : {1, 2, 4, 8}) {
+      if (loss) {
+        b->Args({0, r, threads, 0})->Args({0, r, threads, 1});
+      } else {
+        b->Args({0, r, threads});
+      }
+    }
+    for (int shape : {1, 2}) {
+      if (loss) {
+        b->Args({shape, 4, threads, 0})->Args({shape, 4, threads, 1});
+      } else {
+        b->Args({shape, 4, threads});
+      }
+    }
+  }
+}
+
+BENCHMARK(BM_Edges)
+    ->ArgNames({"shape", "threads"})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}})
+    ->UseRealTime();
+BENCHMARK(BM_Dilate)
+    ->ArgNames({"shape", "r", "threads"})
+    ->Apply([](benchmark::internal::Benchmark* b) { atari_and_large(b, false); })
+    ->UseRealTime();
 BENCHMARK(BM_Loss)
-    ->ArgNames({"r", "threads", "grad"})
-    ->ArgsProduct({{1, 2, 4, 8}, {1, 2}, {0, 1}})
+    ->ArgNames({"shape", "r", "threads", "grad"})
+    ->Apply([](benchmark::internal::Benchmark* b) { atari_and_large(b, true); })
     ->UseRealTime();
 
 }  // namespace

@@ -1,0 +1,146 @@
+"""Side by side, in one process: the locality loss with its gradient in PyTorch (CPU, autograd)
+and in lol (through the Python binding), and the machine's streaming bound (c = a + b over the
+same bytes). Prints a Markdown table of medians and ratios.
+
+    PYTHONPATH=bindings/python LOL_LIBRARY=build/release/liblol.so \
+        python3 benchmarks/compare_pytorch.py [--repeats N]
+
+Two PyTorch versions of DESIGN.md's formula, both what a DIAMOND user would write:
+  careful: separable Sobel by slicing, separable max_pool2d;
+  literal: conv2d with the 3x3 kernels, one square max_pool2d.
+Both are checked against lol's value first.
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+import lol
+import lol.torch
+
+
+def edges_careful(x, t=0.05, full=8.0):
+    xp = F.pad(x, (1, 1, 1, 1), mode="replicate")
+    s = xp[:, :, :-2, :] + 2 * xp[:, :, 1:-1, :] + xp[:, :, 2:, :]
+    d = xp[:, :, 2:, :] - xp[:, :, :-2, :]
+    gx = s[..., 2:] - s[..., :-2]
+    gy = d[..., :-2] + 2 * d[..., 1:-1] + d[..., 2:]
+    g2 = gx * gx + gy * gy
+    positive = g2 > 0
+    u = torch.sqrt(torch.where(positive, g2, torch.ones_like(g2))) * positive / full
+    return torch.clamp((u - t) / (1 - t), 0, 1)
+
+
+def dilate_careful(a, r):
+    if r == 0:
+        return a
+    a = F.max_pool2d(a, (1, 2 * r + 1), stride=1, padding=(0, r))
+    return F.max_pool2d(a, (2 * r + 1, 1), stride=1, padding=(r, 0))
+
+
+_SOBEL_X = torch.tensor([[-1.0, 0, 1], [-2, 0, 2], [-1, 0, 1]]).view(1, 1, 3, 3)
+_SOBEL_Y = _SOBEL_X.transpose(2, 3).contiguous()
+
+
+def edges_literal(x, t=0.05, full=8.0):
+    b, c, h, w = x.shape
+    xp = F.pad(x.reshape(b * c, 1, h, w), (1, 1, 1, 1), mode="replicate")
+    gx = F.conv2d(xp, _SOBEL_X)
+    gy = F.conv2d(xp, _SOBEL_Y)
+    g2 = gx * gx + gy * gy
+    positive = g2 > 0
+    u = torch.sqrt(torch.where(positive, g2, torch.ones_like(g2))) * positive / full
+    return torch.clamp((u - t) / (1 - t), 0, 1).reshape(b, c, h, w)
+
+
+def dilate_literal(a, r):
+    return a if r == 0 else F.max_pool2d(a, 2 * r + 1, stride=1, padding=r)
+
+
+def torch_loss(pred, prev, r, edges, dilate, lam=0.01):
+    b, c, h, w = pred.shape
+    e_pred, e_prev = edges(pred), edges(prev)
+    emerge = (e_pred * (1 - torch.clamp(dilate(e_prev, r), max=1))).sum(dim=(1, 2, 3))
+    vanish = (e_prev * (1 - torch.clamp(dilate(e_pred, r), max=1))).sum(dim=(1, 2, 3))
+    return lam / b * ((emerge + vanish) / (c * h * w)).sum()
+
+
+def median_ms(fn, repeats):
+    fn()  # warm up
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - start) * 1e3)
+    return statistics.median(times)
+
+
+def frames(shape, shift, seed):
+    g = torch.Generator().manual_seed(seed)
+    b, c, h, w = shape
+    x = torch.full(shape, -1.0)
+    for k in range(b):
+        for _ in range(6):
+            top, left = [int(v) for v in torch.randint(0, h - 12, (2,), generator=g)]
+            size = int(torch.randint(3, 12, (1,), generator=g))
+            x[k, :, top:top + size, left + shift:left + shift + size] = torch.rand(
+                c, 1, 1, generator=g) * 2 - 1
+    return (x + 0.02 * torch.randn(shape, generator=g)).clamp(-1, 1)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--json", help="also write the rows to this JSON file")
+    args = parser.parse_args()
+    shape = (32, 3, 64, 64)
+    prev = frames(shape, 0, 1)
+    pred0 = frames(shape, 2, 1)
+    rows = []
+    for threads in (1, 2):
+        torch.set_num_threads(threads)
+        # The streaming bound: read pred and prev, write the gradient (3 x 1.57 MB).
+        a, b2, c = prev.numpy().copy(), pred0.numpy().copy(), np.empty_like(prev.numpy())
+        stream = median_ms(lambda: np.add(a, b2, out=c), args.repeats * 4)
+        for r in (1, 2, 4, 8):
+            def run_lol():
+                p = pred0.clone().requires_grad_(True)
+                lol.torch.locality_loss(p, prev, r, num_threads=threads).backward()
+
+            def run_torch(edges, dilate):
+                def go():
+                    p = pred0.clone().requires_grad_(True)
+                    torch_loss(p, prev, r, edges, dilate).backward()
+                return go
+
+            # Same numbers first.
+            expect = float(lol.torch.locality_loss(pred0, prev, r))
+            for edges, dilate in ((edges_careful, dilate_careful), (edges_literal, dilate_literal)):
+                got = float(torch_loss(pred0, prev, r, edges, dilate))
+                assert abs(got - expect) <= 1e-5 * abs(expect), (got, expect)
+            t_lol = median_ms(run_lol, args.repeats)
+            t_careful = median_ms(run_torch(edges_careful, dilate_careful), args.repeats)
+            t_literal = median_ms(run_torch(edges_literal, dilate_literal), max(3, args.repeats // 3))
+            rows.append((threads, r, t_careful, t_literal, t_lol, stream))
+    print("| threads | r | PyTorch careful (ms) | PyTorch literal (ms) | lol (ms) | careful / lol | "
+          "literal / lol | streaming bound (ms) | lol / bound |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for threads, r, careful, literal, mine, stream in rows:
+        print(f"| {threads} | {r} | {careful:.2f} | {literal:.2f} | {mine:.3f} | "
+              f"{careful / mine:.1f}x | {literal / mine:.1f}x | {stream:.3f} | "
+              f"{mine / stream:.1f}x |")
+    print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs; lol "
+          f"{lol.version()} ({lol.simd_target()}), torch {torch.__version__}")
+    if args.json:
+        import json
+        with open(args.json, "w") as f:
+            json.dump([dict(threads=t, r=r, careful_ms=c, literal_ms=l, lol_ms=m, stream_ms=s)
+                       for t, r, c, l, m, s in rows], f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
