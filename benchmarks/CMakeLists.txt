@@ -5,3 +5,13 @@ find_package(benchmark REQUIRED)
 add_executable(lol_bench bench_operators.cpp bench_estimators.cpp)
 target_link_libraries(lol_bench PRIVATE lol::lol benchmark::benchmark_main)
 lol_own_code(lol_bench)
+
+# lol against OpenCV 4.6 (dilation, the light-cone radius) and the streaming bound, when OpenCV is
+# installed (scripts/setup.sh installs it).
+find_package(OpenCV QUIET COMPONENTS core imgproc)
+if(OpenCV_FOUND)
+  add_executable(lol_bench_opencv bench_opencv.cpp)
+  target_include_directories(lol_bench_opencv SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(lol_bench_opencv PRIVATE lol::lol benchmark::benchmark_main ${OpenCV_LIBS})
+  lol_own_code(lol_bench_opencv)
+endif()
