@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Regenerates docs/performance.md: lol's Google Benchmark suite once per SIMD target, the OpenCV
+# comparison (dilation, distance transform, streaming bound), the PyTorch and SciPy comparisons
+# through the Python binding, all in this run on this machine. Takes about ten minutes.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+build=build/release
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$build" -j "$(nproc)"
+out=build/performance
+mkdir -p "$out"
+for target in scalar sse2 avx2 avx512; do
+  echo "== lol_bench, LOL_SIMD=$target"
+  LOL_SIMD=$target "$build/benchmarks/lol_bench" --benchmark_repetitions=3 \
+    --benchmark_report_aggregates_only=true --benchmark_min_time=0.1 \
+    --benchmark_out="$out/lol_bench_$target.json" --benchmark_out_format=json >/dev/null
+done
+echo "== lol_bench_opencv"
+"$build/benchmarks/lol_bench_opencv" --benchmark_repetitions=3 \
+  --benchmark_report_aggregates_only=true --benchmark_out="$out/opencv.json" \
+  --benchmark_out_format=json >/dev/null
+export PYTHONPATH="$PWD/bindings/python" LOL_LIBRARY="$PWD/$build/liblol.so"
+echo "== PyTorch comparison"
+/usr/bin/python3 benchmarks/compare_pytorch.py --repeats 9 --json "$out/pytorch.json" \
+  >"$out/pytorch.md"
+echo "== SciPy comparison"
+/usr/bin/python3 benchmarks/compare_scipy.py >"$out/scipy.md"
+/usr/bin/python3 benchmarks/make_performance_md.py "$out" docs/performance.md
+echo "wrote docs/performance.md"
