@@ -54,17 +54,9 @@ void check_loss_inputs(const char* api, const Options& options, const Shape& sha
     const int workers = worker_count(options.num_threads, shape.batch * shape.channels);
     check_finite(api, in.pred, count, "pred", workers);
     check_finite(api, in.prev, count, "prev", workers);
-    if (in.mask) check_finite(api, in.mask, n, "mask");
     if (in.sigma) check_finite(api, in.sigma, b, "sigma");
   }
-  if (in.mask) {
-    for (int64_t p = 0; p < n; ++p) {
-      if (!(in.mask[p] >= 0.0f && in.mask[p] <= 1.0f)) {
-        fail(Status::invalid_argument, api,
-             "mask[" + std::to_string(p) + "] = " + show(in.mask[p]) + ", must be in [0, 1]");
-      }
-    }
-  }
+  check_mask_values(api, in.mask, n, options.check_finite);
   if (in.sigma) {
     for (int64_t k = 0; k < b; ++k) {
       if (!(in.sigma[k] >= 0.0f)) {

@@ -501,17 +501,12 @@ int main(int argc, char** argv) {
   data.train_cones =
       lol::estimate_light_cones({}, 3, kSize, kSize, lol::Layout::nchw, views_of(data.train));
   // Held-out r_t use the training set's mask, as a trainer would.
-  {
-    lol::PipelineOptions po;
-    po.use_mask = false;
-    data.heldout_cones =
-        lol::estimate_light_cones(po, 3, kSize, kSize, lol::Layout::nchw, views_of(data.heldout));
-    for (size_t e = 0; e < data.heldout.size(); ++e) {
-      const Episode& ep = data.heldout[e];
-      lol::light_cone_radius({}, {}, {ep.length - 1, 3, kSize, kSize, lol::Layout::nchw},
-                             ep.frames.data(), ep.frames.data() + kFrame,
-                             data.train_cones.mask.data(), data.heldout_cones.radius[e].data());
-    }
+  for (const Episode& ep : data.heldout) {
+    std::vector<int32_t> radius(static_cast<size_t>(ep.length - 1));
+    lol::light_cone_radius({}, {}, {ep.length - 1, 3, kSize, kSize, lol::Layout::nchw},
+                           ep.frames.data(), ep.frames.data() + kFrame,
+                           data.train_cones.mask.data(), radius.data());
+    data.heldout_cones.radius.push_back(std::move(radius));
   }
   double masked = 0.0;
   for (float m : data.train_cones.mask)
