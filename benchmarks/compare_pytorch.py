@@ -92,6 +92,38 @@ def frames(shape, shift, seed):
     return (x + 0.02 * torch.randn(shape, generator=g)).clamp(-1, 1)
 
 
+def compare_radius(repeats):
+    """The exact radius of one (1, 3, S, S) transition: E in PyTorch (careful), then per channel
+    OpenCV's chessboard distance transform (DIST_C) from supp E(prev) and its maximum over
+    supp E(next) -- what a PyTorch user would assemble -- against lol.light_cone_radius."""
+    import cv2
+    cv2.setNumThreads(1)
+    torch.set_num_threads(1)
+    rows = []
+    for size in (64, 256):
+        prev = frames((1, 3, size, size), 0, 5)
+        nxt = frames((1, 3, size, size), 2, 5)
+
+        def torch_opencv():
+            with torch.no_grad():
+                e_prev, e_next = edges_careful(prev), edges_careful(nxt)
+            radius = 0
+            for c in range(3):
+                source = (e_prev[0, c] <= 0).numpy().astype(np.uint8)  # 0 on edge pixels
+                distance = cv2.distanceTransform(source, cv2.DIST_C, 3)
+                targets = (e_next[0, c] > 0).numpy()
+                if targets.any():
+                    radius = max(radius, int(distance[targets].max()))
+            return radius
+
+        def lol_radius():
+            return int(lol.torch.light_cone_radius(prev, nxt, num_threads=1)[0])
+
+        assert torch_opencv() == lol_radius(), (torch_opencv(), lol_radius())
+        rows.append((size, median_ms(torch_opencv, repeats), median_ms(lol_radius, repeats)))
+    return rows
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=15)
@@ -126,6 +158,7 @@ def main():
             t_careful = median_ms(run_torch(edges_careful, dilate_careful), args.repeats)
             t_literal = median_ms(run_torch(edges_literal, dilate_literal), max(3, args.repeats // 3))
             rows.append((threads, r, t_careful, t_literal, t_lol, stream))
+    radius_rows = compare_radius(args.repeats * 5)
     print("| threads | r | PyTorch careful (ms) | PyTorch literal (ms) | lol (ms) | careful / lol | "
           "literal / lol | streaming bound (ms) | lol / bound |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -135,11 +168,19 @@ def main():
               f"{mine / stream:.1f}x |")
     print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs; lol "
           f"{lol.version()} ({lol.simd_target()}), torch {torch.__version__}")
+    print("\n| transition | PyTorch edges + OpenCV distance transform (ms) | lol.light_cone_radius "
+          "(ms) | ratio |\n|---|---|---|---|")
+    for size, t_cv, t_lol in radius_rows:
+        print(f"| (1, 3, {size}, {size}) | {t_cv:.3f} | {t_lol:.3f} | {t_cv / t_lol:.1f}x |")
+    print("\nthe radius on one thread (torch.set_num_threads(1), cv2.setNumThreads(1)), edges "
+          "included, checked equal first")
     if args.json:
         import json
         with open(args.json, "w") as f:
-            json.dump([dict(threads=t, r=r, careful_ms=c, literal_ms=l, lol_ms=m, stream_ms=s)
-                       for t, r, c, l, m, s in rows], f, indent=1)
+            json.dump({"loss": [dict(threads=t, r=r, careful_ms=c, literal_ms=l, lol_ms=m,
+                                     stream_ms=s) for t, r, c, l, m, s in rows],
+                       "radius": [dict(size=z, torch_opencv_ms=a, lol_ms=b)
+                                  for z, a, b in radius_rows]}, f, indent=1)
 
 
 if __name__ == "__main__":

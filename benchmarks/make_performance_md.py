@@ -44,7 +44,8 @@ def main(directory, output):
     suites = {t: benchmarks(os.path.join(directory, f"lol_bench_{t}.json"))[1] for t in targets}
     best = next(t for t in reversed(targets)
                 if any(b.get("label") == t for b in suites[t].values()))
-    torch_rows = json.load(open(os.path.join(directory, "pytorch.json")))
+    comparison = json.load(open(os.path.join(directory, "pytorch.json")))
+    torch_rows = comparison["loss"]
     _, cv = benchmarks(os.path.join(directory, "opencv.json"))
 
     def loss(t, shape, r, threads, grad):
@@ -55,10 +56,11 @@ def main(directory, output):
     md.append("| goal | measured | met |\n|---|---|---|")
     t1 = next(row for row in torch_rows if row["threads"] == 1 and row["r"] == 4)
     lol_r4 = ms(loss(best, 0, 4, 1, 1))
-    ratio = t1["careful_ms"] / lol_r4
+    # Both timed in the same process: PyTorch and lol through the Python binding.
+    ratio = t1["careful_ms"] / t1["lol_ms"]
     md.append(f"| loss + gradient (32, 3, 64, 64), r = 4, 1 thread: >= 40x the careful PyTorch "
-              f"version | {t1['careful_ms']:.1f} ms / {lol_r4:.2f} ms = {ratio:.1f}x "
-              f"(through the Python binding: {t1['careful_ms'] / t1['lol_ms']:.1f}x) | "
+              f"version | {t1['careful_ms']:.1f} ms / {t1['lol_ms']:.2f} ms = {ratio:.1f}x "
+              f"(lol through the Python binding, same process; the C++ suite: {lol_r4:.2f} ms) | "
               f"{'yes' if ratio >= 40 else 'no'} |")
     stream = cv.get("BM_Stream")
     if stream:
@@ -84,6 +86,12 @@ def main(directory, output):
         md.append(f"| dilation flat in r: r = 32 within 1.5x of r = 1 | "
                   f"{', '.join(f'{x:.1f}x' for x in flat)} (N = 64, 256, 1024) | "
                   f"{'yes' if flat and max(flat) <= 1.5 else 'no'} |")
+    for row in comparison.get("radius", []):
+        if row["size"] == 64:
+            ratio = row["torch_opencv_ms"] / row["lol_ms"]
+            md.append(f"| the radius of a (1, 3, 64, 64) transition, edges included: >= 10x the "
+                      f"PyTorch-plus-OpenCV path | {row['torch_opencv_ms']:.3f} ms / "
+                      f"{row['lol_ms']:.3f} ms = {ratio:.1f}x | {'yes' if ratio >= 10 else 'no'} |")
     md.append("")
 
     md.append("## The loss against PyTorch (CPU, autograd) and the streaming bound\n")

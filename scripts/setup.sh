@@ -8,7 +8,7 @@ packages=(
   libxsimd-dev xtl-dev xtensor-dev            # kernels (xsimd 8.1), the C++ N-d adaptors (xtensor 0.24)
   libgtest-dev libgmock-dev                   # tests
   libbenchmark-dev                            # benchmarks
-  libopencv-dev python3-scipy                 # the performance comparisons (OpenCV, SciPy)
+  libopencv-dev python3-scipy python3-opencv  # the performance comparisons (OpenCV, SciPy)
   libeigen3-dev libpng-dev libplplot-dev plplot-driver-cairo pkg-config  # the reference trainer
   libcli11-dev nlohmann-json3-dev             # its command line and summary.json
   python3 python3-numpy python3-torch python3-pytest  # the Python binding and its tests
