@@ -16,10 +16,19 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   const int64_t vertical = radius < height - 1 ? radius : height - 1;
   const int64_t horizontal = radius < width - 1 ? radius : width - 1;
   const int64_t n = height * width;
-  // Row maxima, the row buffers, van Herk's four planes when either pass uses it, and the three
-  // transposed planes (input, maxima, indices) of a van Herk row pass.
-  return n + 6 * width + 2 * kDirectMaxRadius +
-         (vertical > kDirectMaxRadius || horizontal > kDirectMaxRadius ? 4 * n : 0) +
+  // van Herk keeps two blocks of 2r + 1 rows in each of its four buffers (the row pass runs on
+  // the transposed plane: `width` rows of `height` floats).
+  auto ring = [](int64_t rows, int64_t r, int64_t row_length) {
+    return 2 * (2 * r + 1 < rows ? 2 * r + 1 : rows) * row_length;
+  };
+  int64_t van_herk = 0;
+  if (vertical > kDirectMaxRadius) van_herk = ring(height, vertical, width);
+  if (horizontal > kDirectMaxRadius && ring(width, horizontal, height) > van_herk) {
+    van_herk = ring(width, horizontal, height);
+  }
+  // Row maxima, the row buffers, van Herk's four ring buffers, and the row pass's three
+  // transposed planes (input, maxima, indices).
+  return n + 6 * width + 2 * kDirectMaxRadius + 4 * van_herk +
          (horizontal > kDirectMaxRadius ? 3 * n : 0);
 }
 

@@ -66,84 +66,110 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
   }
 }
 
-// Column pass, van Herk / Gil-Werman, any r >= 1; vectorised along the rows.
-// g, h, gi, hi: h * w floats each.
+// Column pass, van Herk / Gil-Werman, any r >= 1; vectorised along the rows. The window of output
+// row i ends in the block of b = min(i + r, H - 1) and starts in that block or the one before, so
+// blocks are made one at a time and the rows they complete written right away: g, h, gi, hi hold
+// two blocks each (van_herk_rows(height, r) * w floats), not the plane, and stay in cache.
+inline int64_t van_herk_rows(int64_t height, int64_t r) noexcept {
+  return 2 * min_i64(2 * r + 1, height);
+}
+
 inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, int64_t r,
                                     float* out, float* argrow, float* g, float* h, float* gi,
                                     float* hi) noexcept {
   const int64_t k = 2 * r + 1;
+  const int64_t block_rows = min_i64(k, height);
+  const int64_t blocks = (height + k - 1) / k;
   const bool want_index = argrow != nullptr;
-  for (int64_t start = 0; start < height; start += k) {
-    const int64_t end = min_i64(start + k, height) - 1;
+  // Row `row` of a two-block ring buffer: block m lives in slot m % 2.
+  auto at = [&](float* base, int64_t row) {
+    const int64_t m = row / k;
+    return base + ((m & 1) * block_rows + (row - m * k)) * w;
+  };
+  for (int64_t m = 0; m < blocks; ++m) {
+    const int64_t start = m * k, end = min_i64(start + k, height) - 1;
     for (int64_t j = 0; j < w; ++j) {
-      g[start * w + j] = t[start * w + j];
-      gi[start * w + j] = index_bits(start);
-      h[end * w + j] = t[end * w + j];
-      hi[end * w + j] = index_bits(end);
+      at(g, start)[j] = t[start * w + j];
+      at(gi, start)[j] = index_bits(start);
+      at(h, end)[j] = t[end * w + j];
+      at(hi, end)[j] = index_bits(end);
     }
     for (int64_t i = start + 1; i <= end; ++i) {
+      const float *g_before = at(g, i - 1), *gi_before = at(gi, i - 1);
+      float *g_row = at(g, i), *gi_row = at(gi, i);
       for_each_lane(w, [&](auto ops, int64_t j) {
         using O = decltype(ops);
-        const auto v = O::load(t + i * w + j), before = O::load(g + (i - 1) * w + j);
+        const auto v = O::load(t + i * w + j), before = O::load(g_before + j);
         const auto greater = v > before;
-        O::store(g + i * w + j, O::select(greater, v, before));
+        O::store(g_row + j, O::select(greater, v, before));
         if (want_index) {
-          O::store(gi + i * w + j,
-                   O::select(greater, O::set(index_bits(i)), O::load(gi + (i - 1) * w + j)));
+          O::store(gi_row + j, O::select(greater, O::set(index_bits(i)), O::load(gi_before + j)));
         }
       });
     }
     for (int64_t i = end - 1; i >= start; --i) {
+      const float *h_after = at(h, i + 1), *hi_after = at(hi, i + 1);
+      float *h_row = at(h, i), *hi_row = at(hi, i);
       for_each_lane(w, [&](auto ops, int64_t j) {
         using O = decltype(ops);
-        const auto v = O::load(t + i * w + j), after = O::load(h + (i + 1) * w + j);
+        const auto v = O::load(t + i * w + j), after = O::load(h_after + j);
         const auto at_least = v >= after;
-        O::store(h + i * w + j, O::select(at_least, v, after));
+        O::store(h_row + j, O::select(at_least, v, after));
         if (want_index) {
-          O::store(hi + i * w + j,
-                   O::select(at_least, O::set(index_bits(i)), O::load(hi + (i + 1) * w + j)));
+          O::store(hi_row + j, O::select(at_least, O::set(index_bits(i)), O::load(hi_after + j)));
+        }
+      });
+    }
+    // The rows whose window ends in this block.
+    const int64_t first = max_i64(start - r, 0);
+    const int64_t last = m + 1 == blocks ? height - 1 : end - r;
+    for (int64_t i = first; i <= last; ++i) {
+      const int64_t a = max_i64(i - r, 0), b = min_i64(i + r, height - 1);
+      float* out_row = out + i * w;
+      float* arg_row = want_index ? argrow + i * w : nullptr;
+      if (a / k == b / k) {
+        // One block: [a, b] is g[b] when a starts the block, else h[a] (then b ends the plane).
+        const bool from_start = a % k == 0;
+        const float* value = from_start ? at(g, b) : at(h, a);
+        const float* index = from_start ? at(gi, b) : at(hi, a);
+        for (int64_t j = 0; j < w; ++j)
+          out_row[j] = value[j];
+        if (arg_row) {
+          for (int64_t j = 0; j < w; ++j)
+            arg_row[j] = index[j];
+        }
+        continue;
+      }
+      const float *h_a = at(h, a), *g_b = at(g, b), *hi_a = at(hi, a), *gi_b = at(gi, b);
+      for_each_lane(w, [&](auto ops, int64_t j) {
+        using O = decltype(ops);
+        const auto hv = O::load(h_a + j), gv = O::load(g_b + j);
+        const auto take_h = hv >= gv;  // h covers the smaller indices: it wins ties
+        O::store(out_row + j, O::select(take_h, hv, gv));
+        if (arg_row) {
+          O::store(arg_row + j, O::select(take_h, O::load(hi_a + j), O::load(gi_b + j)));
         }
       });
     }
   }
-  for (int64_t i = 0; i < height; ++i) {
-    const int64_t a = max_i64(i - r, 0), b = min_i64(i + r, height - 1);
-    float* out_row = out + i * w;
-    float* arg_row = want_index ? argrow + i * w : nullptr;
-    if (a / k == b / k) {
-      // One block: [a, b] is g[b] when a starts the block, else h[a] (then b ends the plane).
-      const bool from_start = a % k == 0;
-      const float* value = from_start ? g + b * w : h + a * w;
-      const float* index = from_start ? gi + b * w : hi + a * w;
-      for (int64_t j = 0; j < w; ++j)
-        out_row[j] = value[j];
-      if (arg_row) {
-        for (int64_t j = 0; j < w; ++j)
-          arg_row[j] = index[j];
-      }
-      continue;
-    }
-    for_each_lane(w, [&](auto ops, int64_t j) {
-      using O = decltype(ops);
-      const auto hv = O::load(h + a * w + j), gv = O::load(g + b * w + j);
-      const auto take_h = hv >= gv;  // h covers the smaller indices: it wins ties
-      O::store(out_row + j, O::select(take_h, hv, gv));
-      if (arg_row) {
-        O::store(arg_row + j, O::select(take_h, O::load(hi + a * w + j), O::load(gi + b * w + j)));
-      }
-    });
-  }
 }
 
-// out (w x h) = the transpose of in (h x w); 8 x 8 tiles keep both sides in cache lines.
+// out (w x h) = the transpose of in (h x w), in 8 x 8 tiles staged through a local buffer: with a
+// power-of-two width the 8 source and 8 destination lines of a tile share a cache set, and
+// reading all of one before writing any of the other keeps them from evicting each other.
 inline void transpose(const float* in, int64_t h, int64_t w, float* out) noexcept {
   constexpr int64_t kTile = 8;
+  float tile[kTile][kTile];
   for (int64_t i0 = 0; i0 < h; i0 += kTile) {
     for (int64_t j0 = 0; j0 < w; j0 += kTile) {
-      const int64_t i1 = min_i64(i0 + kTile, h), j1 = min_i64(j0 + kTile, w);
-      for (int64_t i = i0; i < i1; ++i) {
-        for (int64_t j = j0; j < j1; ++j)
-          out[j * h + i] = in[i * w + j];
+      const int64_t rows = min_i64(kTile, h - i0), cols = min_i64(kTile, w - j0);
+      for (int64_t i = 0; i < rows; ++i) {
+        for (int64_t j = 0; j < cols; ++j)
+          tile[j][i] = in[(i0 + i) * w + j0 + j];
+      }
+      for (int64_t j = 0; j < cols; ++j) {
+        for (int64_t i = 0; i < rows; ++i)
+          out[(j0 + j) * h + i0 + i] = tile[j][i];
       }
     }
   }
@@ -176,13 +202,14 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   if (rh > kDirectMaxRadius) {
     // The row pass is the column pass of the transposed plane: van Herk vectorised along what
     // were the columns, its smallest-row tie rule the smallest column here.
-    float* a_t = rows + 6 * w + 2 * kDirectMaxRadius + 4 * h * w;
+    float* planes = rows + 6 * w + 2 * kDirectMaxRadius;
+    const int64_t ring = van_herk_rows(w, rh) * h;  // the transposed plane: w rows of h
+    float* a_t = planes + 4 * ring;
     float* t_t = a_t + h * w;
     float* index_t = t_t + h * w;
-    float* planes = rows + 6 * w + 2 * kDirectMaxRadius;
     transpose(a, h, w, a_t);
-    dilate_columns_van_herk(a_t, w, h, rh, t_t, argcol ? index_t : nullptr, planes, planes + h * w,
-                            planes + 2 * h * w, planes + 3 * h * w);
+    dilate_columns_van_herk(a_t, w, h, rh, t_t, argcol ? index_t : nullptr, planes, planes + ring,
+                            planes + 2 * ring, planes + 3 * ring);
     transpose(t_t, w, h, t);
     if (argcol) transpose(index_t, w, h, argcol);
   }
@@ -200,7 +227,8 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
     dilate_columns_direct(t, h, w, rv, out, argrow);
   } else {
     float* planes = rows + 6 * w + 2 * kDirectMaxRadius;
-    dilate_columns_van_herk(t, h, w, rv, out, argrow, planes, planes + h * w, planes + 2 * h * w,
-                            planes + 3 * h * w);
+    const int64_t ring = van_herk_rows(h, rv) * w;
+    dilate_columns_van_herk(t, h, w, rv, out, argrow, planes, planes + ring, planes + 2 * ring,
+                            planes + 3 * ring);
   }
 }
