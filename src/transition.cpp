@@ -64,6 +64,23 @@ int64_t quantile_rank(double q, int64_t total) noexcept {
 int32_t quantile_distance(const float* target, const int32_t* distance, const float* mask,
                           float mask_threshold, int64_t n, int32_t cap, double q,
                           int64_t* counts) noexcept {
+  if (q >= 1.0) {
+    // The exact maximum: a branch-free pass (no counting), 0 when there is no target.
+    int32_t largest = 0;
+    if (mask) {
+      for (int64_t p = 0; p < n; ++p) {
+        const bool counted = target[p] > 0.0f && mask[p] >= mask_threshold;
+        const int32_t d = counted ? distance[p] : 0;
+        largest = d > largest ? d : largest;
+      }
+    } else {
+      for (int64_t p = 0; p < n; ++p) {
+        const int32_t d = target[p] > 0.0f ? distance[p] : 0;
+        largest = d > largest ? d : largest;
+      }
+    }
+    return largest;
+  }
   for (int32_t r = 0; r <= cap; ++r)
     counts[r] = 0;
   int64_t total = 0;
