@@ -12,8 +12,6 @@ Both are checked against lol's value first.
 """
 
 import argparse
-import statistics
-import time
 
 import numpy as np
 import torch
@@ -21,6 +19,7 @@ import torch.nn.functional as F
 
 import lol
 import lol.torch
+from timing import median_ms
 
 
 def edges_careful(x, t=0.05, full=8.0):
@@ -67,16 +66,6 @@ def torch_loss(pred, prev, r, edges, dilate, lam=0.01):
     emerge = (e_pred * (1 - torch.clamp(dilate(e_prev, r), max=1))).sum(dim=(1, 2, 3))
     vanish = (e_prev * (1 - torch.clamp(dilate(e_pred, r), max=1))).sum(dim=(1, 2, 3))
     return lam / b * ((emerge + vanish) / (c * h * w)).sum()
-
-
-def median_ms(fn, repeats):
-    fn()  # warm up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(times)
 
 
 def frames(shape, shift, seed):

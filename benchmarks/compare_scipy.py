@@ -13,14 +13,13 @@ in some channel is skipped (lol gives the cap there; the transform has nothing t
 """
 
 import argparse
-import statistics
-import time
 
 import numpy as np
 import scipy
 from scipy import ndimage
 
 import lol
+from timing import median_ms
 
 MAX_RADIUS = 100000  # larger than any distance: the exact maximum, never the cap
 
@@ -63,16 +62,6 @@ def radius_scipy(prev, nxt):
 
 def radius_lol(prev, nxt):
     return int(lol.light_cone_radius(prev, nxt, max_radius=MAX_RADIUS, num_threads=1)[0])
-
-
-def median_ms(fn, repeats):
-    fn()  # warm up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(times)
 
 
 def main():

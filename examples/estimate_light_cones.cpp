@@ -21,7 +21,6 @@ int main() {
     frames.push_back(game.episode(steps));
     views.push_back({frames.back().data(), steps});
   }
-  const SyntheticGame layout_of(game_options);
   lol::PipelineOptions options;
   const lol::LightCones cones =
       lol::estimate_light_cones(options, SyntheticGame::kChannels, game_options.height,
@@ -51,6 +50,5 @@ int main() {
     }
     std::printf("|\n");
   }
-  (void)layout_of;
   return 0;
 }

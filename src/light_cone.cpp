@@ -71,9 +71,8 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
   const int32_t cap = radius_cap(ro, shape.height, shape.width);
   // Real distances are < max(H, W); a larger cap only matters for an empty source, whose
   // distances are all `none`. So the counts never need more than max(H, W) + 1 bins.
-  const int32_t none = cap < radius_cap({}, shape.height, shape.width)
-                           ? cap
-                           : radius_cap({}, shape.height, shape.width);
+  const int32_t side = radius_cap({}, shape.height, shape.width);  // max(H, W)
+  const int32_t none = cap < side ? cap : side;
   const int workers = worker_count(options.num_threads, items);
   const int64_t count_slots = 2 * (static_cast<int64_t>(none) + 2);  // none + 1 int64 counts
   const Workspace ws(api, workers,

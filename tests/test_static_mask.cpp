@@ -25,8 +25,7 @@ struct Episode {
   int64_t steps;
   std::vector<float> frames;
   Episode(const GameOptions& o, int64_t n) : game(o), steps(n), frames(game.episode(n)) {}
-  lol::Shape transitions(int64_t first, int64_t count) const {
-    (void)first;
+  static lol::Shape transitions(int64_t count) {
     return {count, SyntheticGame::kChannels, 56, 56, lol::Layout::nchw};
   }
   const float* frame(int64_t t) const { return frames.data() + t * game.frame_size(); }
@@ -34,7 +33,7 @@ struct Episode {
 
 // Adds transitions [first, first + count) of the episode.
 void add(lol::MaskEstimator& m, const Episode& e, int64_t first, int64_t count) {
-  m.add({}, e.transitions(first, count), e.frame(first), e.frame(first + 1));
+  m.add({}, Episode::transitions(count), e.frame(first), e.frame(first + 1));
 }
 
 TEST(StaticMask, HudIsMaskedAndThePlayFieldKept) {

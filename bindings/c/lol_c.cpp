@@ -77,15 +77,21 @@ lol::Shape to_shape(const char* api, const lol_shape* shape) {
   return s;
 }
 
+// A versioned options struct must be exactly the size this library was built with.
+void check_struct_size(const char* api, const char* argument, uint32_t got, size_t expected,
+                       const char* type) {
+  if (got != expected) {
+    invalid(api, std::string(argument) + "->struct_size = " + std::to_string(got) +
+                     ", must be sizeof(" + type + ") = " + std::to_string(expected) + " (call " +
+                     type + "_default first)");
+  }
+}
+
 // The enums are checked here, where they are still plain integers; ranges in the C++ layer.
 lol::Options to_options(const char* api, const lol_options* options) {
   lol::Options o;
   if (options == nullptr) return o;
-  if (options->struct_size != sizeof(lol_options)) {
-    invalid(api, "options->struct_size = " + std::to_string(options->struct_size) +
-                     ", must be sizeof(lol_options) = " + std::to_string(sizeof(lol_options)) +
-                     " (call lol_options_default first)");
-  }
+  check_struct_size(api, "options", options->struct_size, sizeof(lol_options), "lol_options");
   if (options->gradient_operator != LOL_GRADIENT_SOBEL &&
       options->gradient_operator != LOL_GRADIENT_CENTRAL) {
     invalid(api, "options->gradient_operator = " + std::to_string(options->gradient_operator) +
@@ -115,12 +121,8 @@ lol::Options to_options(const char* api, const lol_options* options) {
 lol::RadiusOptions to_radius_options(const char* api, const lol_radius_options* options) {
   lol::RadiusOptions o;
   if (options == nullptr) return o;
-  if (options->struct_size != sizeof(lol_radius_options)) {
-    invalid(api, "radius_options->struct_size = " + std::to_string(options->struct_size) +
-                     ", must be sizeof(lol_radius_options) = " +
-                     std::to_string(sizeof(lol_radius_options)) +
-                     " (call lol_radius_options_default first)");
-  }
+  check_struct_size(api, "radius_options", options->struct_size, sizeof(lol_radius_options),
+                    "lol_radius_options");
   if (options->symmetric != 0 && options->symmetric != 1) {
     invalid(api, "radius_options->symmetric = " + std::to_string(options->symmetric) +
                      ", must be 0 or 1");
@@ -135,12 +137,8 @@ lol::RadiusOptions to_radius_options(const char* api, const lol_radius_options* 
 lol::MaskOptions to_mask_options(const char* api, const lol_mask_options* options) {
   lol::MaskOptions o;
   if (options == nullptr) return o;
-  if (options->struct_size != sizeof(lol_mask_options)) {
-    invalid(api,
-            "mask_options->struct_size = " + std::to_string(options->struct_size) +
-                ", must be sizeof(lol_mask_options) = " + std::to_string(sizeof(lol_mask_options)) +
-                " (call lol_mask_options_default first)");
-  }
+  check_struct_size(api, "mask_options", options->struct_size, sizeof(lol_mask_options),
+                    "lol_mask_options");
   o.reference_radius = options->reference_radius;
   o.reference_quantile = options->reference_quantile;
   o.rate_lo = options->rate_lo;
