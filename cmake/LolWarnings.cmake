@@ -1,5 +1,8 @@
-# Flags for lol's own code only (never global): warnings, errors, and the floating-point rules
-# that make every SIMD target compute the same elementwise bits.
+# Flags for lol's own code only (never global): warnings, errors, the floating-point rules
+# that make every SIMD target compute the same elementwise bits, and the sanitizers LOL_SANITIZE
+# asks for (cmake/LolSanitize.cmake).
+include(${CMAKE_CURRENT_LIST_DIR}/LolSanitize.cmake)
+
 function(lol_own_code target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${target} PRIVATE
@@ -10,4 +13,5 @@ function(lol_own_code target)
       target_compile_options(${target} PRIVATE -Werror)
     endif()
   endif()
+  lol_sanitize(${target})
 endfunction()
