@@ -39,9 +39,15 @@ struct Job {
 // time: a call that finds the pool busy (another thread's lol call) starts threads of its own.
 class Pool {
  public:
+  // Starts up to `threads` threads: if one cannot be started (no memory, a thread limit), the
+  // pool keeps those that did, and calls that want more workers start their own or do without.
   explicit Pool(int threads) {
-    for (int t = 0; t < threads; ++t)
-      threads_.emplace_back([this] { loop(); });
+    try {
+      threads_.reserve(static_cast<size_t>(threads));
+      for (int t = 0; t < threads; ++t)
+        threads_.emplace_back([this] { loop(); });
+    } catch (...) {
+    }
   }
   ~Pool() {
     {

@@ -16,6 +16,8 @@ constexpr std::align_val_t kAlignment{64};
 // forever: beyond kMaxBlocks or kMaxBytes the largest-kept blocks are released.
 class Pool {
  public:
+  Pool() { free_.reserve(kMaxBlocks + 1); }
+
   Workspace::Block take(size_t bytes) {
     {
       const std::lock_guard<std::mutex> guard(lock_);
@@ -37,25 +39,22 @@ class Pool {
     return {data, data ? bytes : 0};
   }
 
-  void give(const Workspace::Block& block) {
+  // Never allocates and never throws (it runs in ~Workspace): free_ has room for one block more
+  // than it keeps, and the blocks beyond the bounds are released on the spot.
+  void give(const Workspace::Block& block) noexcept {
     if (block.data == nullptr) return;
-    std::vector<Workspace::Block> release;
-    {
-      const std::lock_guard<std::mutex> guard(lock_);
-      free_.push_back(block);
-      kept_ += block.bytes;
-      while (free_.size() > kMaxBlocks || kept_ > kMaxBytes) {
-        size_t largest = 0;
-        for (size_t k = 1; k < free_.size(); ++k) {
-          if (free_[k].bytes > free_[largest].bytes) largest = k;
-        }
-        kept_ -= free_[largest].bytes;
-        release.push_back(free_[largest]);
-        free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(largest));
+    const std::lock_guard<std::mutex> guard(lock_);
+    free_.push_back(block);
+    kept_ += block.bytes;
+    while (free_.size() > kMaxBlocks || kept_ > kMaxBytes) {
+      size_t largest = 0;
+      for (size_t k = 1; k < free_.size(); ++k) {
+        if (free_[k].bytes > free_[largest].bytes) largest = k;
       }
+      kept_ -= free_[largest].bytes;
+      ::operator delete(free_[largest].data, kAlignment);
+      free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(largest));
     }
-    for (const auto& b : release)
-      ::operator delete(b.data, kAlignment);
   }
 
  private:
@@ -74,15 +73,15 @@ Pool& pool() {
 }  // namespace
 
 Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t> parts) {
+  // In doubles first: a sum or product that overflows int64 is still compared correctly.
   double total = 0.0;
   for (int64_t part : parts)
     total += static_cast<double>(part);
-  // 2^58 slots is far beyond any machine; below it the byte count below cannot overflow.
-  auto fail_size = [&](double slots) {
-    fail(Status::out_of_memory, api,
-         "could not allocate a workspace of " + show(slots * 4.0) + " bytes");
+  auto fail_size = [&](double bytes) {
+    fail(Status::out_of_memory, api, "could not allocate a workspace of " + show(bytes) + " bytes");
   };
-  if (total * workers > 0x1p58) fail_size(total * workers);
+  // 2^58 slots is far beyond any machine; below it the byte count below cannot overflow.
+  if (total * workers > 0x1p58) fail_size(total * 4.0 * workers);
   int64_t slots = 0;
   for (int64_t part : parts)
     slots += part;
@@ -94,7 +93,7 @@ Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t
       for (const Block& b : blocks_)
         pool().give(b);
       blocks_.clear();
-      fail_size(static_cast<double>(slots) * workers);
+      fail_size(static_cast<double>(bytes) * workers);
     }
     blocks_.push_back(block);
   }

@@ -24,6 +24,14 @@ foreach(target scalar sse2 avx2 avx512)
   set_tests_properties(lol_tests.${target} PROPERTIES ENVIRONMENT "LOL_SIMD=${target}")
 endforeach()
 
+# The C ABI when allocations fail: operator new replaced by one that fails on demand. One process
+# per test, so that lol's pools start empty in each.
+add_executable(lol_oom_tests test_out_of_memory.cpp)
+target_link_libraries(lol_oom_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
+lol_own_code(lol_oom_tests)
+include(GoogleTest)
+gtest_discover_tests(lol_oom_tests TEST_PREFIX oom. DISCOVERY_MODE PRE_TEST)
+
 # Elementwise results are the same bits on every target: each target writes its results, then
 # each file is compared with the scalar target's.
 add_executable(lol_cross_target cross_target.cpp)

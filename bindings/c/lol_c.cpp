@@ -5,6 +5,7 @@
 #include "lol/lol.h"
 
 #include <cstring>
+#include <initializer_list>
 #include <new>
 #include <string>
 
@@ -18,23 +19,30 @@
 
 namespace {
 
-thread_local std::string last_error;
+// This thread's last message. A fixed buffer, so that reporting a failure (out of memory above
+// all) never needs memory; a longer message is cut and ends in "...".
+constexpr size_t kMessageCapacity = 1024;
+thread_local char last_error[kMessageCapacity];
 
-int set_error(lol::Status status, const char* message) noexcept {
-  try {
-    last_error = message;
-  } catch (...) {
-    last_error.clear();  // no memory for the message: the status still says what happened
+// last_error = the parts, joined, without allocating.
+int set_error(lol::Status status, std::initializer_list<const char*> parts) noexcept {
+  size_t at = 0;
+  for (const char* part : parts) {
+    for (; *part != '\0' && at + 1 < kMessageCapacity; ++part)
+      last_error[at++] = *part;
   }
+  last_error[at] = '\0';
+  if (at + 1 == kMessageCapacity) std::memcpy(last_error + at - 3, "...", 3);
   return static_cast<int>(status);
 }
 
-// Runs body(), mapping each failure to its status. Clears the message on success.
+// Runs body(), mapping each failure to its status. Clears the message on success. Nothing here
+// allocates, so an out-of-memory failure is reported as one (never std::terminate).
 template <class Body>
 int guarded(const char* api, Body&& body) noexcept {
   try {
     body();
-    last_error.clear();
+    last_error[0] = '\0';
     return LOL_OK;
   } catch (const lol::Error& e) {
     // Errors raised inside the C++ API name their C++ entry point ("lol::MaskEstimator::add: ");
@@ -42,19 +50,15 @@ int guarded(const char* api, Body&& body) noexcept {
     const char* message = e.what();
     const char* rest = std::strstr(message, ": ");
     if (std::strncmp(message, "lol::", 5) == 0 && rest != nullptr) {
-      try {
-        return set_error(e.status(), (std::string(api) + rest).c_str());
-      } catch (...) {
-      }
+      return set_error(e.status(), {api, rest});
     }
-    return set_error(e.status(), message);
+    return set_error(e.status(), {message});
   } catch (const std::bad_alloc&) {
-    return set_error(lol::Status::out_of_memory, (std::string(api) + ": out of memory").c_str());
+    return set_error(lol::Status::out_of_memory, {api, ": out of memory"});
   } catch (const std::exception& e) {
-    return set_error(lol::Status::internal,
-                     (std::string(api) + ": internal error: " + e.what()).c_str());
+    return set_error(lol::Status::internal, {api, ": internal error: ", e.what()});
   } catch (...) {
-    return set_error(lol::Status::internal, (std::string(api) + ": internal error").c_str());
+    return set_error(lol::Status::internal, {api, ": internal error"});
   }
 }
 
@@ -170,7 +174,7 @@ const char* lol_status_string(int status) {
 }
 
 const char* lol_last_error(void) {
-  return last_error.c_str();
+  return last_error;
 }
 
 const char* lol_version_string(void) {
