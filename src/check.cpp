@@ -54,11 +54,11 @@ int64_t check_shape(const char* api, const Shape& shape) {
   }
   int64_t bytes = 0;
   if (count < 0 || __builtin_mul_overflow(count, static_cast<int64_t>(sizeof(float)), &bytes) ||
-      static_cast<uint64_t>(bytes) > static_cast<uint64_t>(std::numeric_limits<ptrdiff_t>::max())) {
+      bytes > kMaxBufferBytes) {
     fail(Status::shape, api,
          "shape (" + std::to_string(shape.batch) + ", " + std::to_string(shape.channels) + ", " +
              std::to_string(shape.height) + ", " + std::to_string(shape.width) +
-             ") has more float32 elements than memory can address");
+             ") has more float32 elements than memory can address (at most 2^56 bytes)");
   }
   return count;
 }

@@ -18,8 +18,13 @@ namespace lol::detail {
 // "0.5", "nan", "-inf": a float as a message shows it.
 std::string show(double value);
 
+// The largest buffer that can exist: x86-64 addresses have at most 57 bits (5-level paging), and
+// the kernel takes the upper half. Sizes of larger buffers (a caller's tensor, a workspace) are
+// rejected before anything is read or allocated.
+constexpr int64_t kMaxBufferBytes = int64_t{1} << 56;
+
 // Checks every size and the layout; returns B*C*H*W. Sizes must be > 0, H and W < 2^31, and the
-// tensor's byte size must fit in a ptrdiff_t (Status::shape otherwise).
+// tensor's byte size at most kMaxBufferBytes (Status::shape otherwise).
 int64_t check_shape(const char* api, const Shape& shape);
 
 // Checks every option's range (Status::invalid_argument).

@@ -142,6 +142,11 @@ void RadiusHistogram::add(const int32_t* radii, int64_t count) {
     throw Error(Status::invalid_argument,
                 std::string(api) + ": count = " + std::to_string(count) + ", must be >= 0");
   }
+  if (count > detail::kMaxBufferBytes / static_cast<int64_t>(sizeof(int32_t))) {
+    throw Error(Status::invalid_argument,
+                std::string(api) + ": count = " + std::to_string(count) +
+                    ": no buffer holds that many radii (at most 2^56 bytes)");
+  }
   if (count > 0 && radii == nullptr) {
     throw Error(Status::invalid_argument, std::string(api) + ": radii is null");
   }

@@ -282,12 +282,20 @@ void MaskEstimator::merge(const MaskEstimator& other) {
     detail::fail(Status::invalid_argument, api,
                  "estimators with different options cannot be merged");
   }
+  // Everything that can fail comes first, so a failed merge leaves `into` as it was. Every count
+  // is at most its estimator's transition count, so no sum below overflows once this one does not.
+  int64_t transitions = 0;
+  if (__builtin_add_overflow(s.transitions, o.transitions, &transitions)) {
+    detail::fail(Status::invalid_argument, api, "the transition count would exceed 2^63 - 1");
+  }
+  RadiusHistogram radii = s.radii;  // may throw (no memory): nothing changed yet
+  radii.merge(o.radii);
   for (size_t p = 0; p < s.edges.size(); ++p)
     s.edges[p] += o.edges[p];
   for (size_t p = 0; p < s.violations.size(); ++p)
     s.violations[p] += o.violations[p];
-  s.radii.merge(o.radii);
-  s.transitions += o.transitions;
+  s.radii = std::move(radii);
+  s.transitions = transitions;
 }
 
 std::vector<float> MaskEstimator::finalize(int32_t* reference_radius) const {

@@ -80,8 +80,8 @@ Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t
   auto fail_size = [&](double bytes) {
     fail(Status::out_of_memory, api, "could not allocate a workspace of " + show(bytes) + " bytes");
   };
-  // 2^58 slots is far beyond any machine; below it the byte count below cannot overflow.
-  if (total * workers > 0x1p58) fail_size(total * 4.0 * workers);
+  // A workspace larger than any buffer can be is refused before anything is allocated.
+  if (total * 4.0 * workers > static_cast<double>(kMaxBufferBytes)) fail_size(total * 4.0 * workers);
   int64_t slots = 0;
   for (int64_t part : parts)
     slots += part;

@@ -299,9 +299,7 @@ int lol_radius_histogram_add(lol_radius_histogram* histogram, const int32_t* rad
     require_handle(api, histogram, "histogram");
     if (count < 0) invalid(api, "count = " + std::to_string(count) + ", must be >= 0");
     if (count > 0) require_handle(api, radii, "radii");
-    lol::RadiusHistogram staged = histogram->impl;  // all or nothing
-    staged.add(radii, count);
-    histogram->impl = std::move(staged);
+    histogram->impl.add(radii, count);  // all or nothing; checks count before any allocation
   });
 }
 
