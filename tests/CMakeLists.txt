@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 
 add_executable(lol_tests
   test_c_api.cpp
+  test_concurrency.cpp
   test_dilate.cpp
   test_edges.cpp
   test_estimators_c_api.cpp
