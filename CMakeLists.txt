@@ -118,5 +118,8 @@ endif()
 if(LOL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+if(LOL_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 include(LolInstall)

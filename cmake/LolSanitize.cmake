@@ -31,6 +31,17 @@ if(lol_sanitize_flags)
   message(STATUS "lol: sanitizers ${LOL_SANITIZE} on lol's own targets")
 endif()
 
+# LOL_BUILD_FUZZERS (fuzz/): libFuzzer harnesses, clang only. lol's own code is then compiled with
+# libFuzzer's coverage instrumentation (-fsanitize=fuzzer-no-link), so use it in a build of its
+# own (the `fuzz` preset: the library and the harnesses, with ASan + UBSan).
+option(LOL_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (clang only)" OFF)
+if(LOL_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "LOL_BUILD_FUZZERS needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  list(APPEND lol_sanitize_flags -fsanitize=fuzzer-no-link)
+endif()
+
 # Compiles and links `target` with the sanitizers (a no-op when LOL_SANITIZE is empty).
 # Called by lol_own_code() for every target of lol's.
 function(lol_sanitize target)
@@ -39,7 +50,7 @@ function(lol_sanitize target)
   endif()
   target_compile_options(${target} PRIVATE ${lol_sanitize_flags})
   get_target_property(type ${target} TYPE)
-  if(NOT type STREQUAL "OBJECT_LIBRARY")
+  if(NOT type STREQUAL "OBJECT_LIBRARY" AND NOT type STREQUAL "STATIC_LIBRARY")
     target_link_options(${target} PRIVATE ${lol_sanitize_flags})
     if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND LOL_SANITIZE MATCHES "undefined")
       # A C program (examples/c_example.c) linked by clang gets the C runtime of UBSan only;
