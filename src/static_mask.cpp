@@ -419,7 +419,7 @@ MaskEstimator MaskEstimator::load(const void* buffer, size_t size) {
     if (v > limit) corrupt("a violation count exceeds the transition count");
   }
   const uint64_t radii = in.u64("the radius histogram's size");
-  if ((in.size - in.at) / 8 != radii) {
+  if ((in.size - in.at) % 8 != 0 || (in.size - in.at) / 8 != radii) {
     corrupt("the radius histogram's size does not match the buffer");
   }
   if (radii > static_cast<uint64_t>(height > width ? height : width) + 1) {

@@ -6,6 +6,7 @@ add_executable(lol_tests
   test_dilate.cpp
   test_edges.cpp
   test_estimators_c_api.cpp
+  test_fuzz_findings.cpp
   test_light_cone.cpp
   test_limits.cpp
   test_loss.cpp

@@ -1,0 +1,66 @@
+// What the fuzzers (fuzz/) found, kept as tests: each input is rebuilt here from its description,
+// and the crashing inputs themselves are in fuzz/corpus/<harness>/regression-*.
+#include <lol/lol.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace {
+
+uint64_t Fnv1a(const uint8_t* data, size_t size) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (size_t k = 0; k < size; ++k) {
+    h ^= data[k];
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+std::vector<uint8_t> Saved(int32_t reference_radius) {
+  lol_mask_options o;
+  lol_mask_options_default(&o);
+  o.reference_radius = reference_radius;
+  lol_mask_estimator* e = nullptr;
+  EXPECT_EQ(lol_mask_estimator_create(&o, 3, 2, &e), LOL_OK);
+  const std::vector<float> prev = {-1, 1, -1, 1, -1, 1}, next = {1, 1, -1, -1, 1, -1};
+  const lol_shape s = {1, 1, 3, 2, LOL_LAYOUT_NCHW};
+  EXPECT_EQ(lol_mask_estimator_add(e, nullptr, &s, prev.data(), next.data()), LOL_OK);
+  size_t size = 0;
+  EXPECT_EQ(lol_mask_estimator_save(e, nullptr, 0, &size), LOL_OK);
+  std::vector<uint8_t> bytes(size);
+  EXPECT_EQ(lol_mask_estimator_save(e, bytes.data(), size, &size), LOL_OK);
+  lol_mask_estimator_destroy(e);
+  return bytes;
+}
+
+// fuzz_mask_load (mode "fix the checksum"): a saved estimator with 1 to 7 bytes inserted before
+// the checksum loaded, because the radius histogram's size was compared with the bytes left
+// divided by 8. It saved back to other bytes than it was loaded from.
+TEST(FuzzFindings, LoadRefusesBytesAfterTheRadiusHistogram) {
+  for (int32_t reference_radius : {-1, 1}) {
+    const std::vector<uint8_t> saved = Saved(reference_radius);
+    lol_mask_estimator* e = nullptr;
+    ASSERT_EQ(lol_mask_estimator_load(saved.data(), saved.size(), &e), LOL_OK);
+    lol_mask_estimator_destroy(e);
+    for (size_t extra = 1; extra <= 9; ++extra) {
+      SCOPED_TRACE("r_ref " + std::to_string(reference_radius) + ", " + std::to_string(extra) +
+                   " bytes more");
+      std::vector<uint8_t> bytes = saved;
+      bytes.insert(bytes.end() - 8, extra, 0);
+      const uint64_t h = Fnv1a(bytes.data(), bytes.size() - 8);
+      for (int k = 0; k < 8; ++k)
+        bytes[bytes.size() - 8 + static_cast<size_t>(k)] = static_cast<uint8_t>(h >> (8 * k));
+      lol_mask_estimator* out = reinterpret_cast<lol_mask_estimator*>(&bytes);
+      EXPECT_EQ(lol_mask_estimator_load(bytes.data(), bytes.size(), &out),
+                LOL_ERR_INVALID_ARGUMENT);
+      EXPECT_EQ(std::string(lol_last_error()),
+                "lol_mask_estimator_load: the radius histogram's size does not match the buffer");
+      EXPECT_EQ(out, reinterpret_cast<lol_mask_estimator*>(&bytes));
+    }
+  }
+}
+
+}  // namespace
