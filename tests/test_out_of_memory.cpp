@@ -337,6 +337,14 @@ Case TensorCase(const std::string& api, std::function<int(const Frames&, float*)
 // ---- Handles -----------------------------------------------------------------------------------
 
 struct Histograms {
+  Histograms() = default;
+  Histograms(const Histograms&) = delete;
+  Histograms& operator=(const Histograms&) = delete;
+  ~Histograms() {
+    lol_radius_histogram_destroy(a);
+    lol_radius_histogram_destroy(b);
+    lol_radius_histogram_destroy(created);
+  }
   lol_radius_histogram* a = nullptr;
   lol_radius_histogram* b = nullptr;
   lol_radius_histogram* created = nullptr;
@@ -390,6 +398,13 @@ struct Estimators {
     lol_mask_options_default(&options);
     options.reference_radius = reference_radius;
     options.min_count = 1;
+  }
+  Estimators(const Estimators&) = delete;
+  Estimators& operator=(const Estimators&) = delete;
+  ~Estimators() {
+    lol_mask_estimator_destroy(a);
+    lol_mask_estimator_destroy(b);
+    lol_mask_estimator_destroy(created);
   }
   void Reset() {
     lol_mask_estimator_destroy(a);
@@ -513,9 +528,6 @@ TEST(OutOfMemory, RadiusHistogram) {
          [=] { return lol_radius_histogram_add(h->a, radii.data(), 9); }, snapshot});
   Sweep({"lol_radius_histogram_merge", reset,
          [=] { return lol_radius_histogram_merge(h->a, h->b); }, snapshot});
-  lol_radius_histogram_destroy(h->a);
-  lol_radius_histogram_destroy(h->b);
-  lol_radius_histogram_destroy(h->created);
 }
 
 TEST(OutOfMemory, MaskEstimatorCreate) {
