@@ -13,8 +13,25 @@
  * and channel. Per-sample arrays (radius, sigma, emerge, vanish) have B entries.
  *
  * Output buffers must not overlap the inputs or each other (checked: LOL_ERR_INVALID_ARGUMENT).
- * A call keeps no pointer after it returns. Concurrent calls on different output buffers are
- * safe; inputs may be shared between concurrent calls.
+ * A call keeps no pointer after it returns.
+ *
+ * Threads (tests/test_concurrency.cpp checks this under ThreadSanitizer):
+ * - Every function may be called from any number of threads at once, as long as no buffer that
+ *   one call writes is read or written by another call running at the same time. Inputs (and the
+ *   mask, radius and sigma arrays) may be shared by any number of concurrent calls. Results are
+ *   the same bits as when the calls run one after another, whatever the thread counts.
+ * - Handles (lol_radius_histogram, lol_mask_estimator) are read by quantile, total, save,
+ *   finalize and the `from` of merge: any number of these may run at once on one handle. add,
+ *   the `into` of merge, and destroy change the handle: while one of them runs, no other call
+ *   may use that handle. lol does no locking of its own on a handle.
+ * - lol_last_error() is per thread: it describes the last failed call of the calling thread.
+ * - lol's worker threads come from one process-wide pool (and per-thread workspace memory from
+ *   one pool); concurrent calls that find the pool busy start threads of their own, so two calls
+ *   with num_threads = 0 each use every core.
+ *
+ * Sizes: a tensor of more than 2^56 bytes (more than any x86-64 process can address) is
+ * refused with LOL_ERR_SHAPE before anything is read or allocated. When memory runs out, a call
+ * returns LOL_ERR_OUT_OF_MEMORY, has written no output, changed no handle and leaked nothing.
  */
 #ifndef LOL_LOL_H
 #define LOL_LOL_H
@@ -32,10 +49,10 @@ extern "C" {
 /* Status codes. The values are pinned and never change meaning. */
 #define LOL_OK 0
 #define LOL_ERR_INVALID_ARGUMENT 1 /* a null pointer, an option or a value out of its range */
-#define LOL_ERR_SHAPE 2         /* a size that is not positive, or sizes whose product overflows */
-#define LOL_ERR_NONFINITE 3     /* NaN or Inf in an input while check_finite = 1 */
-#define LOL_ERR_OUT_OF_MEMORY 4 /* the workspace could not be allocated */
-#define LOL_ERR_INTERNAL 5      /* a bug in lol: please report it with the message */
+#define LOL_ERR_SHAPE 2            /* a size that is not positive, or a tensor over 2^56 bytes */
+#define LOL_ERR_NONFINITE 3        /* NaN or Inf in an input while check_finite = 1 */
+#define LOL_ERR_OUT_OF_MEMORY 4    /* memory could not be allocated (nothing was written) */
+#define LOL_ERR_INTERNAL 5         /* a bug in lol: please report it with the message */
 
 #define LOL_LAYOUT_NCHW 0
 #define LOL_LAYOUT_NHWC 1
