@@ -20,3 +20,4 @@ done
 echo "== python: pytest bindings/python against build/test-g++/liblol.so"
 LOL_LIBRARY="$PWD/build/test-g++/liblol.so" PYTHONPATH="$PWD/bindings/python" \
   /usr/bin/python3 -m pytest -q -p no:cacheprovider bindings/python
+scripts/test_reliability.sh  # sanitizers (ASan+UBSan, TSan) and fuzzing: docs/reliability.md

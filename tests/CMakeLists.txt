@@ -55,8 +55,18 @@ foreach(target sse2 avx2 avx512)
     FIXTURES_REQUIRED cross_target_files)
 endforeach()
 
-# The C99 example: the header stays valid C, and a C caller links and runs.
+# The C99 example: the header stays valid C, and a C caller links and runs; and under valgrind's
+# memcheck, clean (no invalid access, no uninitialised read, no leak), in builds without
+# sanitizers (which valgrind cannot run).
 add_test(NAME c_example COMMAND lol_c_example)
+find_program(LOL_VALGRIND valgrind)
+if(LOL_VALGRIND AND NOT LOL_SANITIZE AND NOT LOL_BUILD_FUZZERS)
+  add_test(NAME c_example.valgrind
+           COMMAND ${LOL_VALGRIND} --error-exitcode=1 --leak-check=full
+                   --errors-for-leak-kinds=definite,indirect,possible
+                   --suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/valgrind.supp
+                   $<TARGET_FILE:lol_c_example>)
+endif()
 add_test(NAME synthetic_pair_example COMMAND lol_synthetic_pair)
 add_test(NAME estimate_light_cones_example COMMAND lol_estimate_light_cones)
 
@@ -76,9 +86,22 @@ add_executable(lol_check_report trainer/check_report.cpp)
 target_link_libraries(lol_check_report PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(lol_check_report PRIVATE cxx_std_17)
 lol_own_code(lol_check_report)
+# Under sanitizers the quick run trains 10 steps instead of 150 (every step is the same code; 150
+# take 4.5 minutes under ASan on 2 cores), so the whole pipeline and the report still run.
+set(lol_quick_steps)
+if(LOL_SANITIZE)
+  set(lol_quick_steps --steps 10)
+endif()
 add_test(NAME trainer_quick_run
-         COMMAND lol_reference_trainer --quick --out ${CMAKE_CURRENT_BINARY_DIR}/quick_report)
+         COMMAND lol_reference_trainer --quick ${lol_quick_steps}
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/quick_report)
 set_tests_properties(trainer_quick_run PROPERTIES FIXTURES_SETUP quick_report TIMEOUT 300)
 add_test(NAME trainer_quick_report
          COMMAND lol_check_report ${CMAKE_CURRENT_BINARY_DIR}/quick_report 2)
 set_tests_properties(trainer_quick_report PROPERTIES FIXTURES_REQUIRED quick_report)
+
+# LeakSanitizer: fontconfig (loaded by the trainer's plots) never frees its caches.
+if(LOL_SANITIZE MATCHES "address")
+  set_property(TEST trainer_tests trainer_quick_run APPEND PROPERTY ENVIRONMENT
+               "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/lsan.supp")
+endif()
