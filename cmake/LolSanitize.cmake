@@ -3,8 +3,9 @@
 #   ""                   none (the default)
 #   "address,undefined"  AddressSanitizer (with LeakSanitizer) + UndefinedBehaviorSanitizer
 #   "thread"             ThreadSanitizer
-# Every report is fatal: UBSan does not recover (-fno-sanitize-recover=all), and ASan and TSan
-# stop at their first report by default (scripts/test_reliability.sh also sets halt_on_error).
+# Every report fails the run: UBSan does not recover (-fno-sanitize-recover=all), ASan stops at
+# its first report, and TSan exits non-zero after any (the tsan test preset also stops at the
+# first: TSAN_OPTIONS=halt_on_error=1). CMakePresets.json has the asan, tsan and fuzz builds.
 set(LOL_SANITIZE "" CACHE STRING
     "Sanitizers for lol's own targets: empty, address,undefined or thread")
 set_property(CACHE LOL_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")

@@ -81,7 +81,8 @@ Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t
     fail(Status::out_of_memory, api, "could not allocate a workspace of " + show(bytes) + " bytes");
   };
   // A workspace larger than any buffer can be is refused before anything is allocated.
-  if (total * 4.0 * workers > static_cast<double>(kMaxBufferBytes)) fail_size(total * 4.0 * workers);
+  if (total * 4.0 * workers > static_cast<double>(kMaxBufferBytes))
+    fail_size(total * 4.0 * workers);
   int64_t slots = 0;
   for (int64_t part : parts)
     slots += part;
