@@ -33,9 +33,4 @@ void check_radius_options(const char* api, const RadiusOptions& options);
 void check_mask_values(const char* api, const float* mask, int64_t n, bool finite);
 // The cap of the radius: max_radius, or max(H, W) for -1.
 int32_t radius_cap(const RadiusOptions& options, int64_t height, int64_t width);
-// grad[arg-max of window q] += seed[q] for every q of an (H, W) plane, q in row-major order,
-// with the arg-max recorded by KernelTable::dilate. Zero seeds are skipped.
-void route_to_argmax(const float* seed, const float* argcol, const float* argrow, int64_t height,
-                     int64_t width, float* grad) noexcept;
-
 }  // namespace lol::detail

@@ -16,38 +16,25 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   const int64_t vertical = radius < height - 1 ? radius : height - 1;
   const int64_t horizontal = radius < width - 1 ? radius : width - 1;
   const int64_t n = height * width;
-  // van Herk keeps two blocks of 2r + 1 rows in each of its four buffers (the row pass runs on
-  // the transposed plane: `width` rows of `height` floats).
-  auto ring = [](int64_t rows, int64_t r, int64_t row_length) {
-    return 2 * (2 * r + 1 < rows ? 2 * r + 1 : rows) * row_length;
+  // van Herk keeps two blocks of 2r + 1 rows in each of its four ring buffers (the row pass runs
+  // on transposed strips: `width` rows of kVanHerkRowStrip floats).
+  auto ring = [](int64_t rows, int64_t r, int64_t strip) {
+    return 2 * (2 * r + 1 < rows ? 2 * r + 1 : rows) * strip;
   };
   int64_t van_herk = 0;
   if (vertical > kDirectMaxRadius) van_herk = ring(height, vertical, width);
-  if (horizontal > kDirectMaxRadius && ring(width, horizontal, height) > van_herk) {
-    van_herk = ring(width, horizontal, height);
+  if (horizontal > kDirectMaxRadius && ring(width, horizontal, kVanHerkRowStrip) > van_herk) {
+    van_herk = ring(width, horizontal, kVanHerkRowStrip);
   }
   // Row maxima, the row buffers, van Herk's four ring buffers, and the row pass's three
-  // transposed planes (input, maxima, indices).
+  // transposed strips (input, maxima, indices).
   return n + 6 * width + 2 * kDirectMaxRadius + 4 * van_herk +
-         (horizontal > kDirectMaxRadius ? 3 * n : 0);
+         (horizontal > kDirectMaxRadius ? 3 * kVanHerkRowStrip * width : 0);
 }
 
 }  // namespace kernels
 
 namespace detail {
-
-void route_to_argmax(const float* seed, const float* argcol, const float* argrow, int64_t height,
-                     int64_t width, float* grad) noexcept {
-  for (int64_t i = 0; i < height; ++i) {
-    for (int64_t j = 0; j < width; ++j) {
-      const float s = seed[i * width + j];
-      if (s == 0.0f) continue;
-      const int64_t row = kernels::index_at(argrow, i * width + j);
-      const int64_t col = kernels::index_at(argcol, row * width + j);
-      grad[row * width + col] += s;
-    }
-  }
-}
 
 namespace {
 void check_dilate_args(const char* api, const Shape& shape, int32_t radius, int32_t num_threads) {
@@ -103,8 +90,11 @@ void dilate_backward(const char* api, const Shape& shape, const float* a, int32_
   const bool copies = !planes.contiguous();
   const int workers = worker_count(num_threads, items);
   // dilated values, argcol, argrow; in NHWC three copied planes.
-  const Workspace ws(api, workers,
-                     {3 * n, copies ? 3 * n : 0, kernels::dilate_scratch(h, w, radius)});
+  int64_t scratch_size = kernels::dilate_scratch(h, w, radius);
+  if (kernels::dilate_backward_scratch(h, w) > scratch_size) {
+    scratch_size = kernels::dilate_backward_scratch(h, w);
+  }
+  const Workspace ws(api, workers, {3 * n, copies ? 3 * n : 0, scratch_size});
   const auto& k = kernels();
   parallel_for(items, workers, [&](int64_t item, int worker) {
     float* values = ws.get(worker);
@@ -116,9 +106,7 @@ void dilate_backward(const char* api, const Shape& shape, const float* a, int32_
     const float* seed = planes.read(grad_out, item, copy + n);
     k.dilate(plane, h, w, radius, values, argcol, argrow, scratch);
     float* result = planes.target(grad_a, item, copy + 2 * n);
-    for (int64_t p = 0; p < n; ++p)
-      result[p] = 0.0f;
-    route_to_argmax(seed, argcol, argrow, h, w, result);
+    k.dilate_backward(argcol, argrow, seed, h, w, radius, result, false, scratch);
     planes.write(result, grad_a, item);
   });
 }

@@ -2,6 +2,9 @@
 // src/kernels/edges_kernels.inl.
 #include "lol/edges.hpp"
 
+#include <cmath>
+#include <limits>
+
 #include "api.hpp"
 #include "check.hpp"
 #include "dispatch.hpp"
@@ -19,10 +22,12 @@ kernels::EdgeParams edge_params(const Options& options) noexcept {
   // The response to a full-range step: 4 (hi - lo) for Sobel, (hi - lo) / 2 for central.
   const float full = central ? range * 0.5f : range * 4.0f;
   p.central = central;
-  p.threshold = options.edge_threshold;
-  p.ramp_width = 1.0f - options.edge_threshold;
-  p.full = full;
-  p.ramp_scale = 1.0f / (p.ramp_width * full);
+  p.offset = options.edge_threshold * full;
+  p.ramp_scale = 1.0f / ((1.0f - options.edge_threshold) * full);
+  // The kernels multiply by ramp_scale instead of dividing by (1 - t) g_full: make sure a
+  // full-range step still lands on E = 1 (at most a few ulps up).
+  while ((full - p.offset) * p.ramp_scale < 1.0f)
+    p.ramp_scale = std::nextafter(p.ramp_scale, std::numeric_limits<float>::infinity());
   return p;
 }
 

@@ -107,6 +107,9 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
   if (grad && kernels::edges_backward_scratch(h, w) > scratch) {
     scratch = kernels::edges_backward_scratch(h, w);
   }
+  if (grad && kernels::dilate_backward_scratch(h, w) > scratch) {
+    scratch = kernels::dilate_backward_scratch(h, w);
+  }
   // e_prev, d_prev, e_pred, d_pred; for the gradient gxq, gyq, argcol, argrow, g; NHWC copies.
   const int workers = worker_count(options.num_threads, items);
   const Workspace ws(api, workers,
@@ -152,7 +155,7 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
                                                    options.cone_sharpness, grad ? g : nullptr);
     if (!grad) return;
     // d_pred now holds the vanish term's dL/dDilate(E(pred)); g the emerge term's dL/dE(pred).
-    route_to_argmax(d_pred, argcol, argrow, h, w, g);
+    k.dilate_backward(argcol, argrow, d_pred, h, w, r, g, true, tmp);
     grad_plane = planes.target(out.grad_pred, item, grad_copy);
     k.edges_backward(params, g, gxq, gyq, h, w, scale[b], grad_plane, tmp);
     planes.write(grad_plane, out.grad_pred, item);

@@ -2,9 +2,11 @@
 //
 // The reference scans each clipped (2r+1)^2 window in row-major order and keeps the first
 // maximum (strict >), which is the library's tie rule: the lexicographically smallest
-// (row, column). The backward adds grad_out[q] into grad_a[argmax(q)] in row-major q order, in
-// float, as the library does, so both passes are compared bitwise on every SIMD target (ctest runs
-// this binary once per LOL_SIMD value), in both layouts and for several thread counts.
+// (row, column). The backward sums in the library's documented order, in float: for each column
+// j, the seeds of the outputs whose arg-max lies in row k, rows ascending (a partial sum per
+// (k, j)); then into each pixel (k, c) the partial sums whose arg-max column is c, j ascending.
+// So both passes are compared bitwise on every SIMD target (ctest runs this binary once per
+// LOL_SIMD value), in both layouts and for several thread counts.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -83,10 +85,23 @@ Reference RefDilate(const Dims& d, const std::vector<float>& a, int64_t r,
   for (int64_t item = 0; item < d.batch * d.channels; ++item) {
     const float* plane = a.data() + item * n;
     const std::vector<int64_t> arg = RefArgmaxPlane(plane, d.height, d.width, r);
+    // partial[k * W + j]: the seeds of column j whose arg-max is in row k; column[k * W + j]:
+    // that arg-max's column (the same for all of them), -1 while none arrived.
+    std::vector<float> partial(static_cast<size_t>(n), 0.0f);
+    std::vector<int64_t> column(static_cast<size_t>(n), -1);
     for (int64_t q = 0; q < n; ++q) {
       const int64_t p = arg[static_cast<size_t>(q)];
       ref.out[static_cast<size_t>(item * n + q)] = plane[p];
-      ref.grad_a[static_cast<size_t>(item * n + p)] += grad_out[static_cast<size_t>(item * n + q)];
+      const int64_t k = p / d.width, j = q % d.width;
+      partial[static_cast<size_t>(k * d.width + j)] += grad_out[static_cast<size_t>(item * n + q)];
+      column[static_cast<size_t>(k * d.width + j)] = p % d.width;
+    }
+    for (int64_t kj = 0; kj < n; ++kj) {
+      const int64_t c = column[static_cast<size_t>(kj)];
+      if (c < 0) continue;
+      const int64_t k = kj / d.width;
+      ref.grad_a[static_cast<size_t>(item * n + k * d.width + c)] +=
+          partial[static_cast<size_t>(kj)];
     }
   }
   return ref;

@@ -14,34 +14,87 @@
 
 constexpr float kMinusInf = -__builtin_inff();
 
+// Rows here are short (a 64-wide plane is 4 AVX-512 vectors): a vector loop beats a memcpy call.
+inline void copy_floats(const float* from, int64_t count, float* to) noexcept {
+  for_each_lane(count, [&](auto ops, int64_t j) {
+    using O = decltype(ops);
+    O::store(to + j, O::load(from + j));
+  });
+}
+inline void fill_floats(float value, int64_t count, float* to) noexcept {
+  for_each_lane(
+      count, [&](auto ops, int64_t j) { decltype(ops)::store(to + j, decltype(ops)::set(value)); });
+}
+
+// Calls body(std::integral_constant<int64_t, N>{}) with N = n, 1 <= n <= 2 kDirectMaxRadius + 1:
+// the direct window scans get a compile-time length, so that they unroll into straight-line code
+// the CPU can overlap across pixels.
+template <int64_t N = 1, class Body>
+inline void with_taps(int64_t n, Body&& body) noexcept {
+  if constexpr (N <= 2 * kDirectMaxRadius + 1) {
+    if (n == N) return body(std::integral_constant<int64_t, N>{});
+    with_taps<N + 1>(n, body);
+  }
+}
+
+// Arg-max columns are tracked as floats in the vectorised row pass: exact below 2^24.
+constexpr int64_t kFloatIndexLimit = int64_t{1} << 24;
+
 // Row pass, direct: out[j] = max row[max(0, j-r) .. min(w-1, j+r)], 1 <= r <= kDirectMaxRadius.
+// pad holds w + 2r floats. O::max(v, best) is v > best ? v : best: the earlier column wins ties.
 inline void dilate_row_direct(const float* row, int64_t w, int64_t r, float* out, float* argcol,
-                              float* pad, float* offsets) noexcept {
+                              float* pad) noexcept {
   for (int64_t k = 0; k < r; ++k)
     pad[k] = pad[r + w + k] = kMinusInf;
-  for (int64_t j = 0; j < w; ++j)
-    pad[r + j] = row[j];
+  copy_floats(row, w, pad + r);
   const int64_t span = 2 * r;
-  const bool want_index = argcol != nullptr;
-  for_each_lane(w, [&](auto ops, int64_t j) {
-    using O = decltype(ops);
-    auto best = O::load(pad + j);
-    auto offset = O::set(0.0f);
-    for (int64_t k = 1; k <= span; ++k) {
-      const auto v = O::load(pad + j + k);
-      const auto greater = v > best;
-      best = O::select(greater, v, best);
-      if (want_index) offset = O::select(greater, O::set(static_cast<float>(k)), offset);
-    }
-    O::store(out + j, best);
-    if (want_index) O::store(offsets + j, offset);
-  });
-  if (!want_index) return;
-  for (int64_t j = 0; j < w; ++j) {
-    // Only the left padding can win a tie (with -inf values); the clamp maps it to column 0.
-    const int64_t col = j - r + static_cast<int64_t>(offsets[j]);
-    argcol[j] = index_bits(min_i64(max_i64(col, max_i64(j - r, 0)), min_i64(j + r, w - 1)));
+  if (!argcol) {
+    with_taps(span + 1, [&](auto taps) {
+      for_each_lane(w, [&](auto ops, int64_t j) {
+        using O = decltype(ops);
+        auto best = O::load(pad + j);
+        for (int64_t k = 1; k < decltype(taps)::value; ++k)
+          best = O::max(O::load(pad + j + k), best);
+        O::store(out + j, best);
+      });
+    });
+    return;
   }
+  if (w > kFloatIndexLimit) {
+    // Too wide for float columns: the same scan on integers, one pixel at a time.
+    for (int64_t j = 0; j < w; ++j) {
+      float best = pad[j];
+      int64_t col = j - r;
+      for (int64_t k = 1; k <= span; ++k) {
+        if (pad[j + k] > best) {
+          best = pad[j + k];
+          col = j - r + k;
+        }
+      }
+      out[j] = best;
+      argcol[j] = index_bits(max_i64(col, 0));
+    }
+    return;
+  }
+  with_taps(span + 1, [&](auto taps) {
+    for_each_lane(w, [&](auto ops, int64_t j) {
+      using O = decltype(ops);
+      auto best = O::load(pad + j);
+      auto offset = O::set(0.0f);
+      for (int64_t k = 1; k < decltype(taps)::value; ++k) {
+        const auto v = O::load(pad + j + k);
+        const auto greater = v > best;
+        best = O::select(greater, v, best);
+        offset = O::select(greater, O::set(static_cast<float>(k)), offset);
+      }
+      O::store(out + j, best);
+      // Only the left padding can win a tie (with -inf values): clamp it to column 0.
+      const auto first = O::iota() + O::set(static_cast<float>(j - r));
+      auto column = offset + first;
+      if (j < r) column = O::max(column, O::set(0.0f));
+      O::store(argcol + j, O::to_index_bits(column));
+    });
+  });
 }
 
 // Column pass, direct, 1 <= r <= kDirectMaxRadius: out[i] = max t[max(0, i-r) .. min(h-1, i+r)].
@@ -50,18 +103,28 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
   const bool want_index = argrow != nullptr;
   for (int64_t i = 0; i < h; ++i) {
     const int64_t lo = max_i64(i - r, 0), hi = min_i64(i + r, h - 1);
-    for_each_lane(w, [&](auto ops, int64_t j) {
-      using O = decltype(ops);
-      auto best = O::load(t + lo * w + j);
-      auto index = O::set(index_bits(lo));
-      for (int64_t k = lo + 1; k <= hi; ++k) {
-        const auto v = O::load(t + k * w + j);
-        const auto greater = v > best;
-        best = O::select(greater, v, best);
-        if (want_index) index = O::select(greater, O::set(index_bits(k)), index);
-      }
-      O::store(out + i * w + j, best);
-      if (want_index) O::store(argrow + i * w + j, index);
+    const float* first = t + lo * w;
+    with_taps(hi - lo + 1, [&](auto taps) {
+      constexpr int64_t kTaps = decltype(taps)::value;
+      for_each_lane(w, [&](auto ops, int64_t j) {
+        using O = decltype(ops);
+        auto best = O::load(first + j);
+        if (!want_index) {
+          for (int64_t k = 1; k < kTaps; ++k)
+            best = O::max(O::load(first + k * w + j), best);
+          O::store(out + i * w + j, best);
+          return;
+        }
+        auto index = O::set(index_bits(lo));
+        for (int64_t k = 1; k < kTaps; ++k) {
+          const auto v = O::load(first + k * w + j);
+          const auto greater = v > best;
+          best = O::select(greater, v, best);
+          index = O::select(greater, O::set(index_bits(lo + k)), index);
+        }
+        O::store(out + i * w + j, best);
+        O::store(argrow + i * w + j, index);
+      });
     });
   }
 }
@@ -74,50 +137,68 @@ inline int64_t van_herk_rows(int64_t height, int64_t r) noexcept {
   return 2 * min_i64(2 * r + 1, height);
 }
 
-inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, int64_t r,
-                                    float* out, float* argrow, float* g, float* h, float* gi,
-                                    float* hi) noexcept {
+// t, out and argrow are `w` columns of rows `stride` floats apart: callers run strips of a wider
+// plane, so that the ring buffers stay in L1.
+inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, int64_t stride,
+                                    int64_t r, float* out, float* argrow, float* g, float* h,
+                                    float* gi, float* hi) noexcept {
   const int64_t k = 2 * r + 1;
   const int64_t block_rows = min_i64(k, height);
   const int64_t blocks = (height + k - 1) / k;
   const bool want_index = argrow != nullptr;
-  // Row `row` of a two-block ring buffer: block m lives in slot m % 2.
-  auto at = [&](float* base, int64_t row) {
-    const int64_t m = row / k;
-    return base + ((m & 1) * block_rows + (row - m * k)) * w;
+  // Row `row` of block `block` in a two-block ring buffer: block m lives in slot m % 2. (No
+  // division per row: with a strip one vector wide, it would cost more than the row.)
+  auto at = [&](float* base, int64_t row, int64_t block) {
+    return base + ((block & 1) * block_rows + (row - block * k)) * w;
   };
   for (int64_t m = 0; m < blocks; ++m) {
     const int64_t start = m * k, end = min_i64(start + k, height) - 1;
-    for (int64_t j = 0; j < w; ++j) {
-      at(g, start)[j] = t[start * w + j];
-      at(gi, start)[j] = index_bits(start);
-      at(h, end)[j] = t[end * w + j];
-      at(hi, end)[j] = index_bits(end);
+    copy_floats(t + start * stride, w, at(g, start, m));
+    copy_floats(t + end * stride, w, at(h, end, m));
+    if (want_index) {
+      fill_floats(index_bits(start), w, at(gi, start, m));
+      fill_floats(index_bits(end), w, at(hi, end, m));
     }
+    // Forward running maxima update on v > before, backward ones on v >= after: among equal
+    // values the smallest row wins. O::max(v, before) is v > before ? v : before, and
+    // O::max(after, v) is v when v >= after (they differ only for NaN, whose results are
+    // unspecified).
     for (int64_t i = start + 1; i <= end; ++i) {
-      const float *g_before = at(g, i - 1), *gi_before = at(gi, i - 1);
-      float *g_row = at(g, i), *gi_row = at(gi, i);
+      const float *g_before = at(g, i - 1, m), *gi_before = at(gi, i - 1, m);
+      float *g_row = at(g, i, m), *gi_row = at(gi, i, m);
+      const float* t_row = t + i * stride;
+      if (!want_index) {
+        for_each_lane(w, [&](auto ops, int64_t j) {
+          using O = decltype(ops);
+          O::store(g_row + j, O::max(O::load(t_row + j), O::load(g_before + j)));
+        });
+        continue;
+      }
       for_each_lane(w, [&](auto ops, int64_t j) {
         using O = decltype(ops);
-        const auto v = O::load(t + i * w + j), before = O::load(g_before + j);
+        const auto v = O::load(t_row + j), before = O::load(g_before + j);
         const auto greater = v > before;
         O::store(g_row + j, O::select(greater, v, before));
-        if (want_index) {
-          O::store(gi_row + j, O::select(greater, O::set(index_bits(i)), O::load(gi_before + j)));
-        }
+        O::store(gi_row + j, O::select(greater, O::set(index_bits(i)), O::load(gi_before + j)));
       });
     }
     for (int64_t i = end - 1; i >= start; --i) {
-      const float *h_after = at(h, i + 1), *hi_after = at(hi, i + 1);
-      float *h_row = at(h, i), *hi_row = at(hi, i);
+      const float *h_after = at(h, i + 1, m), *hi_after = at(hi, i + 1, m);
+      float *h_row = at(h, i, m), *hi_row = at(hi, i, m);
+      const float* t_row = t + i * stride;
+      if (!want_index) {
+        for_each_lane(w, [&](auto ops, int64_t j) {
+          using O = decltype(ops);
+          O::store(h_row + j, O::max(O::load(h_after + j), O::load(t_row + j)));
+        });
+        continue;
+      }
       for_each_lane(w, [&](auto ops, int64_t j) {
         using O = decltype(ops);
-        const auto v = O::load(t + i * w + j), after = O::load(h_after + j);
+        const auto v = O::load(t_row + j), after = O::load(h_after + j);
         const auto at_least = v >= after;
         O::store(h_row + j, O::select(at_least, v, after));
-        if (want_index) {
-          O::store(hi_row + j, O::select(at_least, O::set(index_bits(i)), O::load(hi_after + j)));
-        }
+        O::store(hi_row + j, O::select(at_least, O::set(index_bits(i)), O::load(hi_after + j)));
       });
     }
     // The rows whose window ends in this block.
@@ -125,30 +206,32 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
     const int64_t last = m + 1 == blocks ? height - 1 : end - r;
     for (int64_t i = first; i <= last; ++i) {
       const int64_t a = max_i64(i - r, 0), b = min_i64(i + r, height - 1);
-      float* out_row = out + i * w;
-      float* arg_row = want_index ? argrow + i * w : nullptr;
-      if (a / k == b / k) {
+      float* out_row = out + i * stride;
+      float* arg_row = want_index ? argrow + i * stride : nullptr;
+      // b is in this block; a in it or in the one before.
+      if (a >= start) {
         // One block: [a, b] is g[b] when a starts the block, else h[a] (then b ends the plane).
-        const bool from_start = a % k == 0;
-        const float* value = from_start ? at(g, b) : at(h, a);
-        const float* index = from_start ? at(gi, b) : at(hi, a);
-        for (int64_t j = 0; j < w; ++j)
-          out_row[j] = value[j];
-        if (arg_row) {
-          for (int64_t j = 0; j < w; ++j)
-            arg_row[j] = index[j];
-        }
+        const bool from_start = a == start;
+        copy_floats(from_start ? at(g, b, m) : at(h, a, m), w, out_row);
+        if (arg_row) copy_floats(from_start ? at(gi, b, m) : at(hi, a, m), w, arg_row);
         continue;
       }
-      const float *h_a = at(h, a), *g_b = at(g, b), *hi_a = at(hi, a), *gi_b = at(gi, b);
+      const float *h_a = at(h, a, m - 1), *g_b = at(g, b, m), *hi_a = at(hi, a, m - 1),
+                  *gi_b = at(gi, b, m);
+      if (!arg_row) {
+        for_each_lane(w, [&](auto ops, int64_t j) {
+          using O = decltype(ops);
+          // h covers the smaller indices: it wins ties.
+          O::store(out_row + j, O::max(O::load(g_b + j), O::load(h_a + j)));
+        });
+        continue;
+      }
       for_each_lane(w, [&](auto ops, int64_t j) {
         using O = decltype(ops);
         const auto hv = O::load(h_a + j), gv = O::load(g_b + j);
         const auto take_h = hv >= gv;  // h covers the smaller indices: it wins ties
         O::store(out_row + j, O::select(take_h, hv, gv));
-        if (arg_row) {
-          O::store(arg_row + j, O::select(take_h, O::load(hi_a + j), O::load(gi_b + j)));
-        }
+        O::store(arg_row + j, O::select(take_h, O::load(hi_a + j), O::load(gi_b + j)));
       });
     }
   }
@@ -194,24 +277,28 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
           col_row[j] = index_bits(j);
       }
     } else if (rh <= kDirectMaxRadius) {
-      dilate_row_direct(row, w, rh, t_row, col_row, rows, rows + w + 2 * kDirectMaxRadius);
+      dilate_row_direct(row, w, rh, t_row, col_row, rows);
     } else {
       break;  // large r: all rows at once below, vectorised on the transposed plane
     }
   }
   if (rh > kDirectMaxRadius) {
-    // The row pass is the column pass of the transposed plane: van Herk vectorised along what
-    // were the columns, its smallest-row tie rule the smallest column here.
-    float* planes = rows + 6 * w + 2 * kDirectMaxRadius;
-    const int64_t ring = van_herk_rows(w, rh) * h;  // the transposed plane: w rows of h
-    float* a_t = planes + 4 * ring;
-    float* t_t = a_t + h * w;
-    float* index_t = t_t + h * w;
-    transpose(a, h, w, a_t);
-    dilate_columns_van_herk(a_t, w, h, rh, t_t, argcol ? index_t : nullptr, planes, planes + ring,
-                            planes + 2 * ring, planes + 3 * ring);
-    transpose(t_t, w, h, t);
-    if (argcol) transpose(index_t, w, h, argcol);
+    // The row pass is the column pass of the transposed plane, a strip of kVanHerkRowStrip rows
+    // at a time: van Herk vectorised along what were the columns, its smallest-row tie rule the
+    // smallest column here.
+    float* rings = rows + 6 * w + 2 * kDirectMaxRadius;
+    const int64_t ring = van_herk_rows(w, rh) * kVanHerkRowStrip;
+    float* a_t = rings + 4 * ring;  // each w x kVanHerkRowStrip
+    float* t_t = a_t + kVanHerkRowStrip * w;
+    float* index_t = t_t + kVanHerkRowStrip * w;
+    for (int64_t i0 = 0; i0 < h; i0 += kVanHerkRowStrip) {
+      const int64_t strip = min_i64(kVanHerkRowStrip, h - i0);
+      transpose(a + i0 * w, strip, w, a_t);
+      dilate_columns_van_herk(a_t, w, strip, strip, rh, t_t, argcol ? index_t : nullptr, rings,
+                              rings + ring, rings + 2 * ring, rings + 3 * ring);
+      transpose(t_t, w, strip, t + i0 * w);
+      if (argcol) transpose(index_t, w, strip, argcol + i0 * w);
+    }
   }
   // Column pass.
   if (rv == 0) {
@@ -226,9 +313,104 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   } else if (rv <= kDirectMaxRadius) {
     dilate_columns_direct(t, h, w, rv, out, argrow);
   } else {
-    float* planes = rows + 6 * w + 2 * kDirectMaxRadius;
+    // Whole rows: they stream through the cache in order (strips of columns would read rows a
+    // page apart, which the prefetchers do not follow), and the ring buffers fit in L2.
+    float* rings = rows + 6 * w + 2 * kDirectMaxRadius;
     const int64_t ring = van_herk_rows(h, rv) * w;
-    dilate_columns_van_herk(t, h, w, rv, out, argrow, planes, planes + ring, planes + 2 * ring,
-                            planes + 3 * ring);
+    dilate_columns_van_herk(t, h, w, w, rv, out, argrow, rings, rings + ring, rings + 2 * ring,
+                            rings + 3 * ring);
+  }
+}
+
+// The vector-Jacobian product of dilate_plane, from its arg-max indices: grad = routed, or
+// grad += routed when accumulate. It undoes the two passes in reverse: each seed goes to the row
+// of its column-window arg-max (tg, the row maxima's gradient), then each of those to the column
+// of its row-window arg-max. Sums run in a fixed order, from +0:
+//   tg[k][j]   = sum over i ascending with argrow[i][j] = k of seed[i][j]
+//   grad[k][c] = sum over j ascending with argcol[k][j] = c of tg[k][j]
+// For r <= kDirectMaxRadius each pass gathers, vectorised: output k looks at the 2r + 1 inputs
+// that could have picked it. Beyond, it scatters one pixel at a time in the same order.
+inline void dilate_backward_plane(const float* argcol, const float* argrow, const float* seed,
+                                  int64_t h, int64_t w, int64_t radius, float* grad,
+                                  bool accumulate, float* scratch) noexcept {
+  const int64_t rh = min_i64(radius, w - 1);
+  const int64_t rv = min_i64(radius, h - 1);
+  float* tg = scratch;            // h * w
+  float* index_pad = tg + h * w;  // w + 2 rh: argcol's row, its padding matching no column
+  float* value_pad = index_pad + w + 2 * kDirectMaxRadius;  // w + 2 rh: tg's row, padded with 0
+  float* sums = value_pad + w + 2 * kDirectMaxRadius;       // w: one row of routed sums
+
+  // Column pass's adjoint: seed -> tg.
+  if (rv == 0) {
+    for_each_lane(h * w, [&](auto ops, int64_t p) {
+      using O = decltype(ops);
+      O::store(tg + p, O::set(0.0f) + O::load(seed + p));  // from +0, like every other sum
+    });
+  } else if (rv <= kDirectMaxRadius) {
+    for (int64_t k = 0; k < h; ++k) {
+      const int64_t lo = max_i64(k - rv, 0), hi = min_i64(k + rv, h - 1);
+      const float mine = index_bits(k);
+      const float* arg_first = argrow + lo * w;
+      const float* seed_first = seed + lo * w;
+      with_taps(hi - lo + 1, [&](auto taps) {
+        for_each_lane(w, [&](auto ops, int64_t j) {
+          using O = decltype(ops);
+          auto total = O::set(0.0f);
+          for (int64_t i = 0; i < decltype(taps)::value; ++i) {
+            total = total + O::where_index_equal(O::load(arg_first + i * w + j), O::set(mine),
+                                                 O::load(seed_first + i * w + j));
+          }
+          O::store(tg + k * w + j, total);
+        });
+      });
+    }
+  } else {
+    fill_floats(0.0f, h * w, tg);
+    for (int64_t i = 0; i < h; ++i) {
+      for (int64_t j = 0; j < w; ++j)
+        tg[index_at(argrow, i * w + j) * w + j] += seed[i * w + j];
+    }
+  }
+
+  // Row pass's adjoint: tg -> grad, one row at a time.
+  const bool gather = rh <= kDirectMaxRadius && w <= kFloatIndexLimit;
+  for (int64_t k = 0; k < h; ++k) {
+    const float* tg_row = tg + k * w;
+    const float* col_row = argcol + k * w;
+    float* out = grad + k * w;
+    if (rh == 0) {
+      copy_floats(tg_row, w, sums);
+    } else if (gather) {
+      for (int64_t d = 0; d < rh; ++d) {
+        index_pad[d] = index_pad[rh + w + d] = index_bits(-1);
+        value_pad[d] = value_pad[rh + w + d] = 0.0f;
+      }
+      copy_floats(col_row, w, index_pad + rh);
+      copy_floats(tg_row, w, value_pad + rh);
+      with_taps(2 * rh + 1, [&](auto taps) {
+        for_each_lane(w, [&](auto ops, int64_t c) {
+          using O = decltype(ops);
+          const auto mine = O::to_index_bits(O::iota() + O::set(static_cast<float>(c)));
+          auto total = O::set(0.0f);
+          for (int64_t d = 0; d < decltype(taps)::value; ++d) {
+            total = total + O::where_index_equal(O::load(index_pad + c + d), mine,
+                                                 O::load(value_pad + c + d));
+          }
+          O::store(sums + c, total);
+        });
+      });
+    } else {
+      fill_floats(0.0f, w, sums);
+      for (int64_t j = 0; j < w; ++j)
+        sums[index_at(col_row, j)] += tg_row[j];
+    }
+    if (accumulate) {
+      for_each_lane(w, [&](auto ops, int64_t c) {
+        using O = decltype(ops);
+        O::store(out + c, O::load(out + c) + O::load(sums + c));
+      });
+    } else {
+      copy_floats(sums, w, out);
+    }
   }
 }

@@ -38,13 +38,11 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
       const auto gx = central ? (s_right - s_left) * half : s_right - s_left;
       const auto gy = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
       const auto norm = O::sqrt(gx * gx + gy * gy);
-      const auto u = norm / O::set(p.full);
-      const auto t = O::set(p.threshold);
-      const auto ramp = (u - t) / O::set(p.ramp_width);
+      const auto ramp = (norm - O::set(p.offset)) * O::set(p.ramp_scale);
       O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
       if (gxq_row) {
-        // On the ramp norm > 0 (u > t >= 0); off it the division's value is discarded.
-        const auto on_ramp = O::both(u > t, u < O::set(1.0f));
+        // On the ramp (0 < E < 1) norm > 0; off it the division's value is discarded.
+        const auto on_ramp = O::both(ramp > O::set(0.0f), ramp < O::set(1.0f));
         const auto q = O::select(
             on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm, O::set(1.0f)), O::set(0.0f));
         O::store(gxq_row + j, gx * q);

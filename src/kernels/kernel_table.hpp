@@ -9,19 +9,22 @@
 namespace lol::kernels {
 
 // Derived once from lol::Options for the boundary extractor.
+//   E = clamp((n - offset) * ramp_scale, 0, 1),  n = sqrt(gx^2 + gy^2),
+// which is clamp((u - t) / (1 - t), 0, 1) with u = n / g_full, without a division per pixel.
+// ramp_scale is 1 / ((1 - t) g_full) rounded up when needed so that a full-range step
+// (n = g_full) still gives E = 1 exactly (edge_params() in src/edges.cpp).
 struct EdgeParams {
   bool central = false;       // central differences instead of Sobel
-  float threshold = 0.05f;    // t
-  float ramp_width = 0.95f;   // 1 - t
-  float full = 8.0f;          // g_full, the response to a full-range step
-  float ramp_scale = 0.125f;  // 1 / ((1 - t) g_full): dE/dn on the ramp, n = sqrt(gx^2 + gy^2)
-  // u and E are computed with true divisions, so that a full-range step gives u = 1 and E = 1
-  // exactly (n / g_full and (u - t) / (1 - t) of equal operands).
+  float offset = 0.4f;        // t g_full, where the ramp starts
+  float ramp_scale = 0.125f;  // dE/dn on the ramp
 };
 
 // Radii up to this use the direct window scan; larger ones van Herk / Gil-Werman (3 compares per
 // pixel and pass, whatever r).
-inline constexpr int64_t kDirectMaxRadius = 6;
+inline constexpr int64_t kDirectMaxRadius = 12;
+// Van Herk's row pass runs on strips of this many rows, transposed, so that its strip and its
+// four two-block ring buffers stay in cache whatever the plane's size.
+inline constexpr int64_t kVanHerkRowStrip = 16;
 
 // Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
 inline int64_t edges_scratch(int64_t width) {
@@ -31,6 +34,9 @@ inline int64_t edges_backward_scratch(int64_t height, int64_t width) {
   return 2 * height * width + 3 * (width + 2);
 }
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius);
+inline int64_t dilate_backward_scratch(int64_t height, int64_t width) {
+  return height * width + 3 * width + 4 * kDirectMaxRadius;
+}
 
 // Partial sums of one plane of the loss, before N, w_b, lambda.
 struct LossSums {
@@ -57,6 +63,12 @@ struct KernelTable {
   // patterns stored in float slots (read them with index_at()).
   void (*dilate)(const float* a, int64_t height, int64_t width, int64_t radius, float* out,
                  float* argcol, float* argrow, float* scratch) noexcept;
+
+  // grad = (or, when accumulate, +=) the vector-Jacobian product of dilate() at seed, from the
+  // argcol, argrow that dilate() wrote for the same plane and radius.
+  void (*dilate_backward)(const float* argcol, const float* argrow, const float* seed,
+                          int64_t height, int64_t width, int64_t radius, float* grad,
+                          bool accumulate, float* scratch) noexcept;
 
   // The loss terms of one plane. Returns sum E_pred * M * (1 - P(d_prev)) and
   // sum E_prev * M * (1 - P(d_pred)). When g is not null: g = M * (1 - P(d_prev)) (dL/dE_pred of

@@ -20,6 +20,20 @@ struct ScalarOps {
   static F select(M m, F a, F b) noexcept { return m ? a : b; }
   static M both(M a, M b) noexcept { return a && b; }
   static float sum(F a) noexcept { return a; }
+  // Lane numbers 0, 1, ... as floats; and a float holding a whole number < 2^24 turned into the
+  // int32 bit pattern that index_bits() stores.
+  static F iota() noexcept { return 0.0f; }
+  // value where the index bits of a and b are equal, else +0. Compared as integers: index bits
+  // are denormal floats, which a caller's denormals-are-zero mode would make all equal.
+  static F where_index_equal(F a, F b, F value) noexcept {
+    return __builtin_memcmp(&a, &b, sizeof a) == 0 ? value : 0.0f;
+  }
+  static F to_index_bits(F whole) noexcept {
+    const int32_t i = static_cast<int32_t>(whole);
+    float f;
+    __builtin_memcpy(&f, &i, sizeof f);
+    return f;
+  }
 };
 
 #ifdef LOL_TARGET_ARCH
@@ -36,6 +50,18 @@ struct VectorOps {
   static F sqrt(F a) noexcept { return xsimd::sqrt(a); }
   static F select(M m, F a, F b) noexcept { return xsimd::select(m, a, b); }
   static M both(M a, M b) noexcept { return a && b; }
+  static F iota() noexcept {
+    alignas(64) static constexpr float lanes[16] = {0, 1, 2,  3,  4,  5,  6,  7,
+                                                    8, 9, 10, 11, 12, 13, 14, 15};
+    static_assert(F::size <= 16, "iota() covers up to 16 lanes");
+    return F::load_aligned(lanes);
+  }
+  static F to_index_bits(F whole) noexcept { return xsimd::bitwise_cast<F>(xsimd::to_int(whole)); }
+  static F where_index_equal(F a, F b, F value) noexcept {
+    using I = xsimd::batch<int32_t, Arch>;
+    const auto equal = xsimd::bitwise_cast<I>(a) == xsimd::bitwise_cast<I>(b);
+    return xsimd::bitwise_cast<F>(xsimd::select(equal, xsimd::bitwise_cast<I>(value), I(0)));
+  }
   // Lanes added in index order (xsimd 8.1's hadd needs AVX512DQ and fixes no order).
   static float sum(F a) noexcept {
     alignas(64) float lanes[F::size];

@@ -4,7 +4,9 @@
 //   LOL_TARGET_NAME   the name lol_simd_target() reports
 //   LOL_TARGET_TABLE  the table's accessor, declared in kernel_table.hpp
 //   LOL_TARGET_ARCH   the xsimd architecture (absent for the scalar target)
+#include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "kernels/kernel_table.hpp"
 
@@ -31,6 +33,7 @@ const KernelTable& LOL_TARGET_TABLE() noexcept {
       &LOL_TARGET_NS::edges_plane,
       &LOL_TARGET_NS::edges_backward_plane,
       &LOL_TARGET_NS::dilate_plane,
+      &LOL_TARGET_NS::dilate_backward_plane,
       &LOL_TARGET_NS::loss_terms_plane,
   };
   return table;
