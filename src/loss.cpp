@@ -4,7 +4,7 @@
 // Per (sample, channel) plane, in a per-thread workspace of a few (H, W) planes:
 //   E(prev) -> Dilate_r -> d_prev          E(pred) (+ gx*q, gy*q) -> Dilate_r (+ arg-max) -> d_pred
 //   sums of the emerge and vanish terms; for the gradient, dL/dE(pred) = emerge weight + the vanish
-//   seeds routed to their arg-max, then through E's vector-Jacobian product, scaled by
+//   seeds through the dilation's backward, then through E's vector-Jacobian product, scaled by
 //   lambda / B * w_b * N.
 // Nothing of full (B, C, H, W) size is materialised besides the caller's grad_pred.
 #include "lol/loss.hpp"

@@ -20,6 +20,8 @@ LOL_API void dilate(const Shape& shape, const float* a, int32_t radius, float* o
                     int32_t num_threads = 0);
 
 // grad_a = (dDilate_r/da)^T grad_out, routed to each window's arg-max. All three have `shape`.
+// Sums run in a fixed order (docs/loss.md, "Dilate_r"), so results are the same bits for every
+// thread count and SIMD target.
 LOL_API void dilate_backward(const Shape& shape, const float* a, int32_t radius,
                              const float* grad_out, float* grad_a, int32_t num_threads = 0);
 
