@@ -77,7 +77,8 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
   const int64_t count_slots = 2 * (static_cast<int64_t>(none) + 2);  // none + 1 int64 counts
   const Workspace ws(api, workers,
                      {count_slots, TransitionPlane::slots(shape.height, shape.width)});
-  std::vector<int32_t> per_plane(static_cast<size_t>(items));
+  const Workspace per_call(api, 1, {items});
+  int32_t* per_plane = per_call.get_int(0);
   const auto params = edge_params(options);
   const auto& k = kernels();
   parallel_for(items, workers, [&](int64_t item, int worker) {
@@ -91,12 +92,12 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
                                              ro.quantile, counts);
       r = back > r ? back : r;
     }
-    per_plane[static_cast<size_t>(item)] = r == none ? cap : r;
+    per_plane[item] = r == none ? cap : r;
   });
   for (int64_t b = 0; b < shape.batch; ++b) {
     int32_t r = 0;
     for (int64_t c = 0; c < shape.channels; ++c) {
-      const int32_t rc = per_plane[static_cast<size_t>(b * shape.channels + c)];
+      const int32_t rc = per_plane[b * shape.channels + c];
       r = rc > r ? rc : r;
     }
     radius[b] = r;

@@ -9,7 +9,7 @@
 // Nothing of full (B, C, H, W) size is materialised besides the caller's grad_pred.
 #include "lol/loss.hpp"
 
-#include <vector>
+#include <new>
 
 #include "api.hpp"
 #include "check.hpp"
@@ -80,10 +80,16 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
   const double norm =
       options.reduction == Reduction::mean ? 1.0 / static_cast<double>(channels * n) : 1.0;
 
-  // w_b, and the gradient's scale lambda / B * w_b * N.
-  std::vector<double> weight(static_cast<size_t>(batch), 1.0);
-  std::vector<float> scale(static_cast<size_t>(batch));
+  // Per call: the planes' sums, w_b, and the gradient's scale lambda / B * w_b * N, from the
+  // workspace pool (doubles first, so that they are aligned).
+  const Workspace per_call(api, 1, {4 * items + 2 * batch + batch});
+  auto* sums = reinterpret_cast<kernels::LossSums*>(per_call.get(0));
+  for (int64_t item = 0; item < items; ++item)
+    new (sums + item) kernels::LossSums{};  // zero: skipped samples keep these
+  double* weight = reinterpret_cast<double*>(sums + items);
+  float* scale = reinterpret_cast<float*>(weight + batch);
   for (int64_t b = 0; b < batch; ++b) {
+    weight[b] = 1.0;
     if (in.sigma) {
       const double ratio = static_cast<double>(in.sigma[b]) / options.sigma_gate;
       weight[b] = ratio < 1.0 ? 1.0 - ratio : 0.0;
@@ -115,7 +121,6 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
   const Workspace ws(api, workers,
                      {4 * n, grad ? 5 * n : 0, copies ? (grad ? 3 : 2) * n : 0, scratch});
 
-  std::vector<kernels::LossSums> sums(static_cast<size_t>(items));
   const auto params = edge_params(options);
   const auto& k = kernels();
   parallel_for(items, workers, [&](int64_t item, int worker) {
@@ -151,8 +156,8 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
     k.dilate(e_prev, h, w, r, d_prev, nullptr, nullptr, tmp);
     k.edges(params, pred, h, w, e_pred, grad ? gxq : nullptr, grad ? gyq : nullptr, tmp);
     k.dilate(e_pred, h, w, r, d_pred, grad ? argcol : nullptr, grad ? argrow : nullptr, tmp);
-    sums[static_cast<size_t>(item)] = k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n,
-                                                   options.cone_sharpness, grad ? g : nullptr);
+    sums[item] = k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n, options.cone_sharpness,
+                              grad ? g : nullptr);
     if (!grad) return;
     // d_pred now holds the vanish term's dL/dDilate(E(pred)); g the emerge term's dL/dE(pred).
     k.dilate_backward(argcol, argrow, d_pred, h, w, r, g, true, tmp);
@@ -166,8 +171,8 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
   for (int64_t b = 0; b < batch; ++b) {
     double emerge = 0.0, vanish = 0.0;
     for (int64_t c = 0; c < channels; ++c) {
-      emerge += sums[static_cast<size_t>(b * channels + c)].emerge;
-      vanish += sums[static_cast<size_t>(b * channels + c)].vanish;
+      emerge += sums[b * channels + c].emerge;
+      vanish += sums[b * channels + c].vanish;
     }
     emerge *= norm;
     vanish *= norm;

@@ -25,7 +25,7 @@ namespace {
 // One job: items handed out by an atomic counter; each claimed item is done exactly once.
 struct Job {
   int64_t items = 0;
-  const std::function<void(int64_t, int)>* body = nullptr;
+  const PlaneBody* body = nullptr;
   std::atomic<int64_t> next{0};
 
   void work(int worker) {
@@ -144,7 +144,7 @@ void run_on_new_threads(Job& job, int workers) {
 
 }  // namespace
 
-void parallel_for(int64_t items, int workers, const std::function<void(int64_t, int)>& body) {
+void parallel_for(int64_t items, int workers, PlaneBody body) {
   Job job;
   job.items = items;
   job.body = &body;

@@ -37,25 +37,25 @@ class Pool {
     return {data, data ? bytes : 0};
   }
 
-  void give(const Workspace::Block& block) {
+  void give(const Workspace::Block& block) noexcept {
     if (block.data == nullptr) return;
-    std::vector<Workspace::Block> release;
-    {
-      const std::lock_guard<std::mutex> guard(lock_);
+    const std::lock_guard<std::mutex> guard(lock_);
+    try {
       free_.push_back(block);
-      kept_ += block.bytes;
-      while (free_.size() > kMaxBlocks || kept_ > kMaxBytes) {
-        size_t largest = 0;
-        for (size_t k = 1; k < free_.size(); ++k) {
-          if (free_[k].bytes > free_[largest].bytes) largest = k;
-        }
-        kept_ -= free_[largest].bytes;
-        release.push_back(free_[largest]);
-        free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(largest));
-      }
+    } catch (const std::bad_alloc&) {
+      ::operator delete(block.data, kAlignment);  // cannot keep it: release it
+      return;
     }
-    for (const auto& b : release)
-      ::operator delete(b.data, kAlignment);
+    kept_ += block.bytes;
+    while (free_.size() > kMaxBlocks || kept_ > kMaxBytes) {
+      size_t largest = 0;
+      for (size_t k = 1; k < free_.size(); ++k) {
+        if (free_[k].bytes > free_[largest].bytes) largest = k;
+      }
+      kept_ -= free_[largest].bytes;
+      ::operator delete(free_[largest].data, kAlignment);
+      free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(largest));
+    }
   }
 
  private:
@@ -87,22 +87,35 @@ Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t
   for (int64_t part : parts)
     slots += part;
   const size_t bytes = static_cast<size_t>(slots > 0 ? slots : 1) * 4;
-  blocks_.reserve(static_cast<size_t>(workers));
+  try {
+    if (workers > kInline) more_.reserve(static_cast<size_t>(workers - kInline));
+  } catch (const std::bad_alloc&) {
+    fail_size(static_cast<double>(slots) * workers);
+  }
   for (int w = 0; w < workers; ++w) {
-    const Block block = pool().take(bytes);
-    if (block.data == nullptr) {
-      for (const Block& b : blocks_)
-        pool().give(b);
-      blocks_.clear();
+    const Block b = pool().take(bytes);
+    if (b.data == nullptr) {
+      release();
       fail_size(static_cast<double>(slots) * workers);
     }
-    blocks_.push_back(block);
+    if (w < kInline) {
+      inline_[w] = b;
+    } else {
+      more_.push_back(b);  // reserved above: cannot throw
+    }
+    count_ = w + 1;
   }
 }
 
+void Workspace::release() noexcept {
+  for (int w = 0; w < count_; ++w)
+    pool().give(block(w));
+  count_ = 0;
+  more_.clear();
+}
+
 Workspace::~Workspace() {
-  for (const Block& b : blocks_)
-    pool().give(b);
+  release();
 }
 
 }  // namespace lol::detail

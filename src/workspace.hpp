@@ -20,12 +20,8 @@ class Workspace {
   Workspace& operator=(const Workspace&) = delete;
 
   // Worker w's block, 64-byte aligned, as floats or as int32s.
-  float* get(int worker) const {
-    return static_cast<float*>(blocks_[static_cast<size_t>(worker)].data);
-  }
-  int32_t* get_int(int worker) const {
-    return static_cast<int32_t*>(blocks_[static_cast<size_t>(worker)].data);
-  }
+  float* get(int worker) const { return static_cast<float*>(block(worker).data); }
+  int32_t* get_int(int worker) const { return static_cast<int32_t*>(block(worker).data); }
 
   struct Block {
     void* data = nullptr;
@@ -33,7 +29,16 @@ class Workspace {
   };
 
  private:
-  std::vector<Block> blocks_;
+  // The blocks live inline for up to kInline workers, so that a call allocates nothing; more
+  // workers (a num_threads beyond the cores) take a vector.
+  static constexpr int kInline = 64;
+  const Block& block(int worker) const {
+    return worker < kInline ? inline_[worker] : more_[static_cast<size_t>(worker - kInline)];
+  }
+  void release() noexcept;
+  Block inline_[kInline];
+  std::vector<Block> more_;
+  int count_ = 0;
 };
 
 }  // namespace lol::detail

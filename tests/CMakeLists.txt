@@ -24,6 +24,12 @@ foreach(target scalar sse2 avx2 avx512)
   set_tests_properties(lol_tests.${target} PROPERTIES ENVIRONMENT "LOL_SIMD=${target}")
 endforeach()
 
+# No heap allocation in steady state (its own executable: it replaces operator new).
+add_executable(lol_allocation_tests test_allocations.cpp)
+target_link_libraries(lol_allocation_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
+lol_own_code(lol_allocation_tests)
+add_test(NAME allocation_tests COMMAND lol_allocation_tests)
+
 # Elementwise results are the same bits on every target: each target writes its results, then
 # each file is compared with the scalar target's.
 add_executable(lol_cross_target cross_target.cpp)
