@@ -17,8 +17,9 @@ string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" lol_is_top_le
 option(LOL_BUILD_TESTS "Build lol's tests" ${lol_is_top_level})
 option(LOL_BUILD_BENCHMARKS "Build lol's benchmarks" ${lol_is_top_level})
 option(LOL_BUILD_EXAMPLES "Build lol's examples" ${lol_is_top_level})
-option(LOL_SHARED "Build lol as a shared library" ON)
-option(LOL_WERROR "Treat warnings in lol's own code as errors" ON)
+option(LOL_INSTALL "Generate lol's install rules, CMake package, pkg-config file and CPack package"
+       ${lol_is_top_level})
+option(LOL_WERROR "Treat warnings in lol's own code as errors" ${lol_is_top_level})
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -46,28 +47,36 @@ else()
   message(FATAL_ERROR "lol's kernels are written for x86-64; ${CMAKE_SYSTEM_PROCESSOR} is not supported yet")
 endif()
 
+# Everything that goes into the library is compiled once, position-independent and with hidden
+# visibility (only what lol/export.h's LOL_API marks is exported), and linked into both liblol.so
+# and liblol.a. The linker script src/lol.map keeps out of the dynamic symbol table what the
+# compiler cannot hide: the implicit std:: template instantiations, which libstdc++ declares
+# default-visible whatever -fvisibility says (docs/packaging.md, "Symbols").
+function(lol_library_objects target)
+  lol_own_code(${target})
+  target_compile_features(${target} PRIVATE cxx_std_17)
+  target_compile_definitions(${target} PRIVATE LOL_BUILDING_LIBRARY)
+  set_target_properties(${target} PROPERTIES
+    POSITION_INDEPENDENT_CODE ON
+    C_VISIBILITY_PRESET hidden
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+endfunction()
+
 foreach(target IN LISTS lol_targets)
   add_library(lol_kernels_${target} OBJECT src/kernels/target_${target}.cpp)
   target_include_directories(lol_kernels_${target} PRIVATE src)
-  target_compile_features(lol_kernels_${target} PRIVATE cxx_std_17)
   target_compile_options(lol_kernels_${target} PRIVATE ${lol_target_flags_${target}})
   target_link_libraries(lol_kernels_${target} PRIVATE xsimd)
-  lol_own_code(lol_kernels_${target})
+  lol_library_objects(lol_kernels_${target})
   if(target STREQUAL "avx512" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # GCC 12 warns inside its own avx512fintrin.h (_mm512_undefined_ps): a known false positive.
     target_compile_options(lol_kernels_${target} PRIVATE -Wno-maybe-uninitialized)
   endif()
-  set_target_properties(lol_kernels_${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  list(APPEND lol_kernel_objects $<TARGET_OBJECTS:lol_kernels_${target}>)
+  list(APPEND lol_objects $<TARGET_OBJECTS:lol_kernels_${target}>)
 endforeach()
 
-if(LOL_SHARED)
-  set(lol_library_type SHARED)
-else()
-  set(lol_library_type STATIC)
-endif()
-
-add_library(lol ${lol_library_type}
+add_library(lol_core OBJECT
   src/check.cpp
   src/dilate.cpp
   src/dispatch.cpp
@@ -80,32 +89,55 @@ add_library(lol ${lol_library_type}
   src/static_mask.cpp
   src/transition.cpp
   src/workspace.cpp
-  bindings/c/lol_c.cpp
-  ${lol_kernel_objects})
-add_library(lol::lol ALIAS lol)
-target_compile_features(lol PUBLIC cxx_std_17)
-target_include_directories(lol
-  PUBLIC
+  bindings/c/lol_c.cpp)
+target_include_directories(lol_core PRIVATE include bindings/c/include src)
+target_link_libraries(lol_core PRIVATE Threads::Threads)
+lol_library_objects(lol_core)
+list(APPEND lol_objects $<TARGET_OBJECTS:lol_core>)
+
+# SONAME: liblol.so.MAJOR.MINOR while MAJOR is 0 (every 0.x minor release may break the ABI),
+# liblol.so.MAJOR from 1.0 on (docs/packaging.md, "Versions and the SONAME").
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(lol_soversion ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+else()
+  set(lol_soversion ${PROJECT_VERSION_MAJOR})
+endif()
+
+# lol::lol is the shared library, lol::lol_static the static one (liblol.a), from the same objects.
+add_library(lol SHARED ${lol_objects})
+add_library(lol_static STATIC ${lol_objects})
+foreach(library lol lol_static)
+  target_compile_features(${library} PUBLIC cxx_std_17)
+  target_include_directories(${library} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/bindings/c/include>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE src)
-target_link_libraries(lol PRIVATE Threads::Threads)
-target_compile_definitions(lol PRIVATE LOL_BUILDING_LIBRARY)
-lol_own_code(lol)
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  # Exported as $<LINK_ONLY:Threads::Threads> by liblol.a: lolConfig.cmake finds Threads.
+  target_link_libraries(${library} PRIVATE Threads::Threads)
+endforeach()
+add_library(lol::lol ALIAS lol)
+add_library(lol::lol_static ALIAS lol_static)
 set_target_properties(lol PROPERTIES
-  CXX_VISIBILITY_PRESET hidden
-  VISIBILITY_INLINES_HIDDEN ON
   VERSION ${PROJECT_VERSION}
-  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
-  EXPORT_NAME lol)
+  SOVERSION ${lol_soversion}
+  EXPORT_NAME lol
+  LINK_DEPENDS ${PROJECT_SOURCE_DIR}/src/lol.map)
+target_link_options(lol PRIVATE
+  "LINKER:--version-script=${PROJECT_SOURCE_DIR}/src/lol.map"
+  "LINKER:--no-undefined")
+set_target_properties(lol_static PROPERTIES OUTPUT_NAME lol EXPORT_NAME lol_static)
 
-# lol/xtensor.hpp: xtensor adaptors over the C++ API (header-only; pulls in xtensor).
-find_package(xtensor 0.24 REQUIRED)
-if(TRUE)
+# lol/xtensor.hpp: xtensor adaptors over the C++ API (header-only; pulls in xtensor). Built, and
+# installed as the package's component "xtensor", when xtensor is found.
+set(lol_xtensor_min_version 0.24)
+find_package(xtensor ${lol_xtensor_min_version} QUIET)
+if(xtensor_FOUND)
   add_library(lol_xtensor INTERFACE)
   add_library(lol::xtensor ALIAS lol_xtensor)
   target_link_libraries(lol_xtensor INTERFACE lol xtensor)
+  set_target_properties(lol_xtensor PROPERTIES EXPORT_NAME xtensor)
+else()
+  message(STATUS "lol: xtensor >= ${lol_xtensor_min_version} not found, so no lol::xtensor")
 endif()
 
 if(LOL_BUILD_EXAMPLES)
@@ -119,4 +151,6 @@ if(LOL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
 
-include(LolInstall)
+if(LOL_INSTALL)
+  include(LolInstall)
+endif()
