@@ -12,6 +12,7 @@ packages=(
   libeigen3-dev libpng-dev libplplot-dev plplot-driver-cairo pkg-config  # the reference trainer
   libcli11-dev nlohmann-json3-dev             # its command line and summary.json
   python3 python3-numpy python3-torch python3-pytest  # the Python binding and its tests
+  binutils make dpkg-dev                      # packaging tests (nm, readelf, make), dpkg-shlibdeps
 )
 
 missing=()

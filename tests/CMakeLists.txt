@@ -71,3 +71,6 @@ set_tests_properties(trainer_quick_run PROPERTIES FIXTURES_SETUP quick_report TI
 add_test(NAME trainer_quick_report
          COMMAND lol_check_report ${CMAKE_CURRENT_BINARY_DIR}/quick_report 2)
 set_tests_properties(trainer_quick_report PROPERTIES FIXTURES_REQUIRED quick_report)
+
+# Packaging: the symbol table and SONAME, the install, outside projects against it, the .deb.
+add_subdirectory(packaging)

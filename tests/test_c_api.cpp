@@ -4,7 +4,8 @@
 // NaN bit pattern and every buffer is compared bitwise after the call. Good input to each function
 // returns LOL_OK, so that the rejections are meaningful.
 #include <lol/lol.h>
-#include <lol/version.h>  // the C header of the LOL_VERSION_* macros (lol.h does not include it)
+#include <lol/version.h>    // LOL_VERSION_MAJOR/MINOR/PATCH (lol.h includes it too)
+#include <lol/version.hpp>  // lol::version_string(), the C++ API's
 
 #include <gtest/gtest.h>
 
@@ -308,6 +309,7 @@ TEST(CApiInfo, VersionStringMatchesTheHeader) {
                                std::to_string(LOL_VERSION_PATCH);
   ASSERT_NE(lol_version_string(), nullptr);
   EXPECT_EQ(std::string(lol_version_string()), expected);
+  EXPECT_EQ(std::string(lol::version_string()), expected);
 }
 
 TEST(CApiInfo, SimdTargetIsKnownAndStable) {
