@@ -16,6 +16,8 @@ constexpr std::align_val_t kAlignment{64};
 // forever: beyond kMaxBlocks or kMaxBytes the largest-kept blocks are released.
 class Pool {
  public:
+  Pool() { free_.reserve(kMaxBlocks + 1); }
+
   Workspace::Block take(size_t bytes) {
     {
       const std::lock_guard<std::mutex> guard(lock_);
@@ -37,15 +39,12 @@ class Pool {
     return {data, data ? bytes : 0};
   }
 
+  // Never allocates and never throws (it runs in ~Workspace): free_ has room for one block more
+  // than it keeps, and the blocks beyond the bounds are released on the spot.
   void give(const Workspace::Block& block) noexcept {
     if (block.data == nullptr) return;
     const std::lock_guard<std::mutex> guard(lock_);
-    try {
-      free_.push_back(block);
-    } catch (const std::bad_alloc&) {
-      ::operator delete(block.data, kAlignment);  // cannot keep it: release it
-      return;
-    }
+    free_.push_back(block);
     kept_ += block.bytes;
     while (free_.size() > kMaxBlocks || kept_ > kMaxBytes) {
       size_t largest = 0;
@@ -74,15 +73,16 @@ Pool& pool() {
 }  // namespace
 
 Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t> parts) {
+  // In doubles first: a sum or product that overflows int64 is still compared correctly.
   double total = 0.0;
   for (int64_t part : parts)
     total += static_cast<double>(part);
-  // 2^58 slots is far beyond any machine; below it the byte count below cannot overflow.
-  auto fail_size = [&](double slots) {
-    fail(Status::out_of_memory, api,
-         "could not allocate a workspace of " + show(slots * 4.0) + " bytes");
+  auto fail_size = [&](double bytes) {
+    fail(Status::out_of_memory, api, "could not allocate a workspace of " + show(bytes) + " bytes");
   };
-  if (total * workers > 0x1p58) fail_size(total * workers);
+  // A workspace larger than any buffer can be is refused before anything is allocated.
+  if (total * 4.0 * workers > static_cast<double>(kMaxBufferBytes))
+    fail_size(total * 4.0 * workers);
   int64_t slots = 0;
   for (int64_t part : parts)
     slots += part;
@@ -90,13 +90,13 @@ Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t
   try {
     if (workers > kInline) more_.reserve(static_cast<size_t>(workers - kInline));
   } catch (const std::bad_alloc&) {
-    fail_size(static_cast<double>(slots) * workers);
+    fail_size(static_cast<double>(bytes) * workers);
   }
   for (int w = 0; w < workers; ++w) {
     const Block b = pool().take(bytes);
     if (b.data == nullptr) {
       release();
-      fail_size(static_cast<double>(slots) * workers);
+      fail_size(static_cast<double>(bytes) * workers);
     }
     if (w < kInline) {
       inline_[w] = b;

@@ -2,10 +2,12 @@ find_package(GTest REQUIRED)
 
 add_executable(lol_tests
   test_c_api.cpp
+  test_concurrency.cpp
   test_dilate.cpp
   test_edges.cpp
   test_estimators_c_api.cpp
   test_light_cone.cpp
+  test_limits.cpp
   test_loss.cpp
   test_pipeline.cpp
   test_properties.cpp
@@ -29,6 +31,14 @@ add_executable(lol_allocation_tests test_allocations.cpp)
 target_link_libraries(lol_allocation_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
 lol_own_code(lol_allocation_tests)
 add_test(NAME allocation_tests COMMAND lol_allocation_tests)
+
+# The C ABI when allocations fail: operator new replaced by one that fails on demand. One process
+# per test, so that lol's pools start empty in each.
+add_executable(lol_oom_tests test_out_of_memory.cpp)
+target_link_libraries(lol_oom_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
+lol_own_code(lol_oom_tests)
+include(GoogleTest)
+gtest_discover_tests(lol_oom_tests TEST_PREFIX oom. DISCOVERY_MODE PRE_TEST)
 
 # Elementwise results are the same bits on every target: each target writes its results, then
 # each file is compared with the scalar target's.
