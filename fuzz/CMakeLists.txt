@@ -5,13 +5,13 @@
 set(lol_fuzzers loss operators light_cone histogram mask_estimator mask_load)
 foreach(name IN LISTS lol_fuzzers)
   add_executable(lol_fuzz_${name} fuzz_${name}.cpp)
-  target_link_libraries(lol_fuzz_${name} PRIVATE lol::lol)
+  target_link_libraries(lol_fuzz_${name} PRIVATE lol::lol_static)  # coverage of lol in one binary
   lol_own_code(lol_fuzz_${name})
   target_link_options(lol_fuzz_${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
 
 add_executable(lol_fuzz_seeds make_seeds.cpp)
-target_link_libraries(lol_fuzz_seeds PRIVATE lol::lol)
+target_link_libraries(lol_fuzz_seeds PRIVATE lol::lol_static)
 lol_own_code(lol_fuzz_seeds)
 if(NOT LOL_SANITIZE)
   # Coverage-instrumented lol needs libFuzzer's (or a sanitizer's) callbacks to link.

@@ -87,22 +87,35 @@ Workspace::Workspace(const char* api, int workers, std::initializer_list<int64_t
   for (int64_t part : parts)
     slots += part;
   const size_t bytes = static_cast<size_t>(slots > 0 ? slots : 1) * 4;
-  blocks_.reserve(static_cast<size_t>(workers));
+  try {
+    if (workers > kInline) more_.reserve(static_cast<size_t>(workers - kInline));
+  } catch (const std::bad_alloc&) {
+    fail_size(static_cast<double>(bytes) * workers);
+  }
   for (int w = 0; w < workers; ++w) {
-    const Block block = pool().take(bytes);
-    if (block.data == nullptr) {
-      for (const Block& b : blocks_)
-        pool().give(b);
-      blocks_.clear();
+    const Block b = pool().take(bytes);
+    if (b.data == nullptr) {
+      release();
       fail_size(static_cast<double>(bytes) * workers);
     }
-    blocks_.push_back(block);
+    if (w < kInline) {
+      inline_[w] = b;
+    } else {
+      more_.push_back(b);  // reserved above: cannot throw
+    }
+    count_ = w + 1;
   }
 }
 
+void Workspace::release() noexcept {
+  for (int w = 0; w < count_; ++w)
+    pool().give(block(w));
+  count_ = 0;
+  more_.clear();
+}
+
 Workspace::~Workspace() {
-  for (const Block& b : blocks_)
-    pool().give(b);
+  release();
 }
 
 }  // namespace lol::detail

@@ -27,6 +27,12 @@ foreach(target scalar sse2 avx2 avx512)
   set_tests_properties(lol_tests.${target} PROPERTIES ENVIRONMENT "LOL_SIMD=${target}")
 endforeach()
 
+# No heap allocation in steady state (its own executable: it replaces operator new).
+add_executable(lol_allocation_tests test_allocations.cpp)
+target_link_libraries(lol_allocation_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
+lol_own_code(lol_allocation_tests)
+add_test(NAME allocation_tests COMMAND lol_allocation_tests)
+
 # The C ABI when allocations fail: operator new replaced by one that fails on demand. One process
 # per test, so that lol's pools start empty in each.
 add_executable(lol_oom_tests test_out_of_memory.cpp)
@@ -104,4 +110,11 @@ set_tests_properties(trainer_quick_report PROPERTIES FIXTURES_REQUIRED quick_rep
 if(LOL_SANITIZE MATCHES "address")
   set_property(TEST trainer_tests trainer_quick_run APPEND PROPERTY ENVIRONMENT
                "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizers/lsan.supp")
+endif()
+
+# Packaging: the symbol table and SONAME, the install, outside projects against it, the .deb.
+# Not in sanitizer builds: what they test is the distributed library, never a sanitized one (and
+# outside projects would have to link the sanitizer's runtime).
+if(NOT LOL_SANITIZE)
+  add_subdirectory(packaging)
 endif()

@@ -210,8 +210,12 @@ std::vector<Outcome> SweepOnce(const Case& c, Mode mode) {
   return outcomes;
 }
 
+// expect_failure: the sweep ran before the pools were filled, so the call had to allocate. Once
+// they are (steady state) a call may allocate nothing at all (tests/test_allocations.cpp), and
+// then no failure can be injected.
 void Check(const Case& c, Mode mode, const std::vector<Outcome>& outcomes,
-           const std::vector<uint8_t>& untouched, const std::vector<uint8_t>& expected) {
+           const std::vector<uint8_t>& untouched, const std::vector<uint8_t>& expected,
+           bool expect_failure = true) {
   const char* name = mode == Mode::once ? "once" : "from then on";
   int out_of_memory = 0;
   for (const Outcome& o : outcomes) {
@@ -229,7 +233,9 @@ void Check(const Case& c, Mode mode, const std::vector<Outcome>& outcomes,
     EXPECT_TRUE(o.state == untouched) << "an output or handle changed: " << o.message;
     ++out_of_memory;
   }
-  EXPECT_GT(out_of_memory, 0) << c.api << ": no injected failure was reported";
+  if (expect_failure) {
+    EXPECT_GT(out_of_memory, 0) << c.api << ": no injected failure was reported";
+  }
   EXPECT_FALSE(outcomes.back().injected);
 }
 
@@ -246,11 +252,11 @@ void Sweep(const Case& c) {
   const std::vector<uint8_t> expected = c.snapshot();
   ASSERT_NE(expected, untouched) << "the call writes nothing: the test would show nothing";
   Check(c, Mode::from_then_on, first[0], untouched, expected);
-  Check(c, Mode::once, first[1], untouched, expected);
+  Check(c, Mode::once, first[1], untouched, expected, false);  // the first sweep filled the pools
   const int64_t live_after_first = live;
 
   for (Mode mode : {Mode::once, Mode::from_then_on})
-    Check(c, mode, SweepOnce(c, mode), untouched, expected);
+    Check(c, mode, SweepOnce(c, mode), untouched, expected, false);
   c.prepare();
   ASSERT_EQ(TrackedCall(c, -1, Mode::once), LOL_OK) << lol_last_error();
   EXPECT_EQ(live.load(), live_after_first)
