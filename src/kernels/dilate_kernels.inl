@@ -328,7 +328,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
 // of its row-window arg-max. Sums run in a fixed order, from +0:
 //   tg[k][j]   = sum over i ascending with argrow[i][j] = k of seed[i][j]
 //   grad[k][c] = sum over j ascending with argcol[k][j] = c of tg[k][j]
-// For r <= kDirectMaxRadius each pass gathers, vectorised: output k looks at the 2r + 1 inputs
+// For r <= kGatherMaxRadius each pass gathers, vectorised: output k looks at the 2r + 1 inputs
 // that could have picked it. Beyond, it scatters one pixel at a time in the same order.
 inline void dilate_backward_plane(const float* argcol, const float* argrow, const float* seed,
                                   int64_t h, int64_t w, int64_t radius, float* grad,
@@ -346,7 +346,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       using O = decltype(ops);
       O::store(tg + p, O::set(0.0f) + O::load(seed + p));  // from +0, like every other sum
     });
-  } else if (rv <= kDirectMaxRadius) {
+  } else if (rv <= kGatherMaxRadius) {
     for (int64_t k = 0; k < h; ++k) {
       const int64_t lo = max_i64(k - rv, 0), hi = min_i64(k + rv, h - 1);
       const float mine = index_bits(k);
@@ -373,7 +373,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   }
 
   // Row pass's adjoint: tg -> grad, one row at a time.
-  const bool gather = rh <= kDirectMaxRadius && w <= kFloatIndexLimit;
+  const bool gather = rh <= kGatherMaxRadius && w <= kFloatIndexLimit;
   for (int64_t k = 0; k < h; ++k) {
     const float* tg_row = tg + k * w;
     const float* col_row = argcol + k * w;

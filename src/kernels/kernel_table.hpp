@@ -22,6 +22,9 @@ struct EdgeParams {
 // Radii up to this use the direct window scan; larger ones van Herk / Gil-Werman (3 compares per
 // pixel and pass, whatever r).
 inline constexpr int64_t kDirectMaxRadius = 12;
+// The dilation's backward gathers the 2r + 1 candidates of each pixel up to this radius and
+// scatters beyond (the same sums in the same order): measured, the scatter wins from r = 8.
+inline constexpr int64_t kGatherMaxRadius = 6;
 // Van Herk's row pass runs on strips of this many rows, transposed, so that its strip and its
 // four two-block ring buffers stay in cache whatever the plane's size.
 inline constexpr int64_t kVanHerkRowStrip = 16;
