@@ -6,6 +6,7 @@ set(lol_fuzzers loss operators light_cone histogram mask_estimator mask_load)
 foreach(name IN LISTS lol_fuzzers)
   add_executable(lol_fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(lol_fuzz_${name} PRIVATE lol::lol_static)  # coverage of lol in one binary
+  target_include_directories(lol_fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   lol_own_code(lol_fuzz_${name})
   target_link_options(lol_fuzz_${name} PRIVATE -fsanitize=fuzzer)
 endforeach()

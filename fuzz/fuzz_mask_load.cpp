@@ -6,26 +6,11 @@
 // came from, finalizes to M in [0, 1], and a merge or add that is refused (counts that would
 // overflow) changes nothing.
 #include "fuzz_common.hpp"
+#include "saved_estimator_bytes.hpp"  // tests/
 
 using namespace lol_fuzz;
 
 namespace {
-
-uint64_t fnv1a(const uint8_t* data, size_t size) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (size_t k = 0; k < size; ++k) {
-    h ^= data[k];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
-uint64_t u64_at(const std::vector<uint8_t>& b, size_t at) {
-  uint64_t v = 0;
-  for (int k = 0; k < 8; ++k)
-    v |= static_cast<uint64_t>(b[at + static_cast<size_t>(k)]) << (8 * k);
-  return v;
-}
 
 std::vector<uint8_t> save(const lol_mask_estimator* e) {
   size_t size = 0;
@@ -42,9 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const uint8_t mode = data[0];
   std::vector<uint8_t> buffer(data + 1, data + size);
   if ((mode & 1) && buffer.size() >= 16) {
-    const uint64_t h = fnv1a(buffer.data(), buffer.size() - 8);
-    for (int k = 0; k < 8; ++k)
-      buffer[buffer.size() - 8 + static_cast<size_t>(k)] = static_cast<uint8_t>(h >> (8 * k));
+    lol_saved::Reseal(buffer);
   }
   // Exactly the buffer's size on the heap (an empty one is a valid pointer with size 0).
   std::vector<uint8_t> exact(buffer.begin(), buffer.end());
@@ -60,8 +43,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   require(save(e) == buffer, "a loaded estimator saves to other bytes");
-  const uint64_t height = u64_at(buffer, 16), width = u64_at(buffer, 24);
-  const uint64_t transitions = u64_at(buffer, 60);
+  const uint64_t height = lol_saved::GetU64(buffer, lol_saved::kAtHeight),
+                 width = lol_saved::GetU64(buffer, lol_saved::kAtWidth);
+  const uint64_t transitions = lol_saved::GetU64(buffer, lol_saved::kAtTransitions);
   std::vector<float> mask = sentinels(static_cast<int64_t>(height * width));
   int32_t r = INT32_MIN;
   require(lol_mask_estimator_finalize(e, mask.data(), &r) == LOL_OK, "finalize failed");
@@ -77,7 +61,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const bool fits = transitions <= static_cast<uint64_t>(INT64_MAX) - transitions;
     require((merged == LOL_OK) == fits, "merge refused a sum that fits, or took one that does not");
     if (merged == LOL_OK) {
-      require(u64_at(save(e), 60) == 2 * transitions, "merge did not add the transition counts");
+      require(lol_saved::GetU64(save(e), lol_saved::kAtTransitions) == 2 * transitions,
+              "merge did not add the transition counts");
     } else {
       require(save(e) == buffer, "a refused merge changed the estimator");
     }

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "saved_estimator_bytes.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -1165,46 +1167,7 @@ TEST(CEstimatorsMaskFinalize, NullArgumentsWriteNothing) {
 
 // ---- lol_mask_estimator_load: damaged buffers ------------------------------------------------
 
-// FNV-1a, 64 bits, as the format specifies.
-uint64_t Fnv1a(const uint8_t* data, size_t size) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (size_t k = 0; k < size; ++k) {
-    h ^= data[k];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
-void PutU64(std::vector<uint8_t>& bytes, size_t at, uint64_t v) {
-  for (int k = 0; k < 8; ++k)
-    bytes[at + k] = static_cast<uint8_t>(v >> (8 * k));
-}
-void PutU32(std::vector<uint8_t>& bytes, size_t at, uint32_t v) {
-  for (int k = 0; k < 4; ++k)
-    bytes[at + k] = static_cast<uint8_t>(v >> (8 * k));
-}
-void PutF32(std::vector<uint8_t>& bytes, size_t at, float v) {
-  uint32_t bits;
-  std::memcpy(&bits, &v, sizeof bits);
-  PutU32(bytes, at, bits);
-}
-uint64_t GetU64(const std::vector<uint8_t>& bytes, size_t at) {
-  uint64_t v = 0;
-  for (int k = 0; k < 8; ++k)
-    v |= static_cast<uint64_t>(bytes[at + k]) << (8 * k);
-  return v;
-}
-
-// Byte offsets of the header fields.
-constexpr size_t kAtVersion = 8, kAtFlags = 12, kAtHeight = 16, kAtWidth = 24;
-constexpr size_t kAtReferenceRadius = 32, kAtReferenceQuantile = 36, kAtRateLo = 40;
-constexpr size_t kAtRateHi = 44, kAtMinValue = 48, kAtMinCount = 52, kAtTransitions = 60;
-constexpr size_t kAtCounts = 68;
-
-// Replaces the trailing checksum with the right one for the bytes before it.
-void Reseal(std::vector<uint8_t>& bytes) {
-  PutU64(bytes, bytes.size() - 8, Fnv1a(bytes.data(), bytes.size() - 8));
-}
+using namespace lol_saved;  // the format's fields, checksum and Reseal()
 
 // Loads bytes[0, size) from a vector of exactly that size; returns the status and leaves a
 // loaded estimator (if any) destroyed. *out must stay the sentinel on failure.

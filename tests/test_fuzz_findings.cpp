@@ -4,20 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include "saved_estimator_bytes.hpp"
+
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace {
-
-uint64_t Fnv1a(const uint8_t* data, size_t size) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (size_t k = 0; k < size; ++k) {
-    h ^= data[k];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
 
 std::vector<uint8_t> Saved(int32_t reference_radius) {
   lol_mask_options o;
@@ -50,9 +43,7 @@ TEST(FuzzFindings, LoadRefusesBytesAfterTheRadiusHistogram) {
                    " bytes more");
       std::vector<uint8_t> bytes = saved;
       bytes.insert(bytes.end() - 8, extra, 0);
-      const uint64_t h = Fnv1a(bytes.data(), bytes.size() - 8);
-      for (int k = 0; k < 8; ++k)
-        bytes[bytes.size() - 8 + static_cast<size_t>(k)] = static_cast<uint8_t>(h >> (8 * k));
+      lol_saved::Reseal(bytes);
       lol_mask_estimator* out = reinterpret_cast<lol_mask_estimator*>(&bytes);
       EXPECT_EQ(lol_mask_estimator_load(bytes.data(), bytes.size(), &out),
                 LOL_ERR_INVALID_ARGUMENT);

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "saved_estimator_bytes.hpp"
+
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -124,21 +126,7 @@ TEST(Limits, RadiusCountsNoBufferCanHoldAreRefused) {
 
 // ---- Merging counts that would overflow ------------------------------------------------------
 
-uint64_t Fnv1a(const uint8_t* data, size_t size) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (size_t k = 0; k < size; ++k) {
-    h ^= data[k];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
-void PutU64(std::vector<uint8_t>& bytes, size_t at, uint64_t v) {
-  for (int k = 0; k < 8; ++k)
-    bytes[at + static_cast<size_t>(k)] = static_cast<uint8_t>(v >> (8 * k));
-}
-
-constexpr size_t kAtTransitions = 60, kAtCounts = 68;
+using namespace lol_saved;
 
 std::vector<uint8_t> Save(const lol_mask_estimator* e) {
   size_t size = 0;
@@ -168,7 +156,7 @@ lol_mask_estimator* Seen(int32_t reference_radius, uint64_t transitions) {
     bytes.insert(bytes.end() - 8, 8, 0);
     PutU64(bytes, at + 8, transitions);
   }
-  PutU64(bytes, bytes.size() - 8, Fnv1a(bytes.data(), bytes.size() - 8));
+  Reseal(bytes);
   e = nullptr;
   EXPECT_EQ(lol_mask_estimator_load(bytes.data(), bytes.size(), &e), LOL_OK) << lol_last_error();
   return e;
