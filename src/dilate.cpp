@@ -16,20 +16,33 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   const int64_t vertical = radius < height - 1 ? radius : height - 1;
   const int64_t horizontal = radius < width - 1 ? radius : width - 1;
   const int64_t n = height * width;
-  // van Herk keeps two blocks of 2r + 1 rows in each of its four ring buffers (the row pass runs
-  // on transposed strips: `width` rows of kVanHerkRowStrip floats).
-  auto ring = [](int64_t rows, int64_t r, int64_t strip) {
-    return 2 * (2 * r + 1 < rows ? 2 * r + 1 : rows) * strip;
+  auto smaller = [](int64_t a, int64_t b) { return a < b ? a : b; };
+  auto larger = [](int64_t a, int64_t b) { return a > b ? a : b; };
+  // With indices, van Herk keeps two blocks of 2r + 1 rows in each of its four ring buffers (the
+  // row pass runs on transposed strips: `width` rows of kVanHerkRowStrip floats), and the row pass
+  // three transposed strips (input, maxima, indices).
+  auto ring = [&](int64_t rows, int64_t r, int64_t strip) {
+    return 2 * smaller(2 * r + 1, rows) * strip;
   };
-  int64_t van_herk = 0;
-  if (vertical > kDirectMaxRadius) van_herk = ring(height, vertical, width);
-  if (horizontal > kDirectMaxRadius && ring(width, horizontal, kVanHerkRowStrip) > van_herk) {
-    van_herk = ring(width, horizontal, kVanHerkRowStrip);
+  int64_t with_index = 0;
+  if (vertical > kDirectMaxRadius) with_index = 4 * ring(height, vertical, width);
+  if (horizontal > kDirectMaxRadius) {
+    with_index = larger(
+        with_index, 4 * ring(width, horizontal, kVanHerkRowStrip) + 3 * kVanHerkRowStrip * width);
   }
-  // Row maxima, the row buffers, van Herk's four ring buffers, and the row pass's three
-  // transposed strips (input, maxima, indices).
-  return n + 6 * width + 2 * kDirectMaxRadius + 4 * van_herk +
-         (horizontal > kDirectMaxRadius ? 3 * kVanHerkRowStrip * width : 0);
+  // Without, two blocks of backward maxima (at most `rows` rows each) for a group of columns, and
+  // for the row pass two transposed strips.
+  int64_t values = 0;
+  if (vertical > direct_max_radius_values(width)) {
+    values = 2 * smaller(2 * vertical + 1, height) * kVanHerkGroupFloats;
+  }
+  if (horizontal > direct_max_radius_values(width)) {
+    values = larger(values, 2 * smaller(2 * horizontal + 1, width) * kVanHerkGroupFloats +
+                                2 * kVanHerkRowStrip * width);
+  }
+  // Row maxima (padded, kVanHerkRowPad), the row buffers, and van Herk's.
+  return n + height * kVanHerkRowPad + 6 * width + 2 * kDirectMaxRadius +
+         larger(with_index, values);
 }
 
 }  // namespace kernels

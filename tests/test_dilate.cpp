@@ -343,7 +343,14 @@ std::vector<SweepCase> SweepCases() {
   // The two large planes (the reference's cost grows with r^2) with the kinds that matter most.
   const std::vector<Dims> large = {{1, 1, 63, 65}, {1, 1, 64, 64}};
   const Kind large_kinds[] = {Kind::random, Kind::small_ints, Kind::neg_inf, Kind::large_neg};
+  // Wide planes (>= 512 columns) switch from the direct scan to van Herk at a larger radius.
+  const std::vector<Dims> wide = {{1, 1, 5, 517}, {1, 1, 18, 520}};
+  const Kind wide_kinds[] = {Kind::random, Kind::small_ints, Kind::signed_zero};
   std::vector<SweepCase> cases;
+  for (const Dims& d : wide) {
+    for (const Kind k : wide_kinds)
+      cases.push_back({d, k});
+  }
   for (const Dims& d : small) {
     for (const Kind k : all_kinds)
       cases.push_back({d, k});

@@ -237,88 +237,218 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
   }
 }
 
-// out (w x h) = the transpose of in (h x w), in 8 x 8 tiles staged through a local buffer: with a
-// power-of-two width the 8 source and 8 destination lines of a tile share a cache set, and
-// reading all of one before writing any of the other keeps them from evicting each other.
-inline void transpose(const float* in, int64_t h, int64_t w, float* out) noexcept {
-  constexpr int64_t kTile = 8;
-  float tile[kTile][kTile];
-  for (int64_t i0 = 0; i0 < h; i0 += kTile) {
-    for (int64_t j0 = 0; j0 < w; j0 += kTile) {
-      const int64_t rows = min_i64(kTile, h - i0), cols = min_i64(kTile, w - j0);
-      for (int64_t i = 0; i < rows; ++i) {
-        for (int64_t j = 0; j < cols; ++j)
-          tile[j][i] = in[(i0 + i) * w + j0 + j];
-      }
-      for (int64_t j = 0; j < cols; ++j) {
-        for (int64_t i = 0; i < rows; ++i)
-          out[(j0 + j) * h + i0 + i] = tile[j][i];
-      }
+// Van Herk / Gil-Werman without indices: out[i] = max t[max(0, i - r) .. min(n - 1, i + r)] for
+// the n rows of a strip (rows `stride` apart in t, `out_stride` in out), vectorised across its
+// columns.
+// Padded with -inf, p[j] = t[j - r], the window of output i is p[i .. i + 2r]: it ends in the
+// block of k = 2r + 1 after the one it starts in (or fills its block), so
+//   out[i] = max(S[i], G[i + 2r]),
+// S the running maximum backward to the end of i's block, G forward from the start of the next.
+// One sweep of a block runs G over it (with the previous block's S, from memory) and S over it
+// backward (into the other buffer, for the next sweep): two independent chains in registers, per
+// pixel two loads of t, a load and a store of S, a store of out, three max.
+//
+// Ties: O::max(a, b) is a > b ? a : b, so G keeps its earlier value, S takes the earlier row, and
+// the combination takes S (the earlier rows): the first row among equal values wins, the same
+// bits as the direct scan (they would differ for -0 and +0 otherwise).
+//
+// This runs `Group` vectors of O side by side (independent chains); suffix holds
+// 2 min(k, n) rows of Group * O::width floats.
+template <class O, int64_t Group>
+inline void van_herk_values_group(const float* t, int64_t n, int64_t stride, int64_t r, float* out,
+                                  int64_t out_stride, float* suffix) noexcept {
+  using F = typename O::F;
+  constexpr int64_t kWidth = Group * O::width;
+  const int64_t k = 2 * r + 1;
+  const int64_t block_rows = min_i64(k, n);
+  float* buffers[2] = {suffix, suffix + block_rows * kWidth};
+  auto real = [&](int64_t j) { return j >= r && j < r + n; };
+  auto row = [&](int64_t j) { return t + (j - r) * stride; };
+  F s[Group], g[Group];
+  // Block 0's S, backward (only its rows q < n are ever read).
+  for (int64_t c = 0; c < Group; ++c)
+    s[c] = g[c] = O::set(kMinusInf);
+  for (int64_t q = k - 1; q >= 0; --q) {
+    if (real(q)) {
+      for (int64_t c = 0; c < Group; ++c)
+        s[c] = O::max(s[c], O::load(row(q) + c * O::width));
+    }
+    if (q < n) {
+      for (int64_t c = 0; c < Group; ++c)
+        O::store(buffers[0] + q * kWidth + c * O::width, s[c]);
     }
   }
+  for (int64_t c = 0; c < Group; ++c)
+    O::store(out + c * O::width, s[c]);  // output 0 fills block 0: S alone
+  for (int64_t start = 0, b = 0; start + 1 < n; start += k, ++b) {
+    const float* s_this = buffers[b & 1];
+    float* s_next = buffers[(b + 1) & 1];
+    const int64_t next = start + k;  // the block G runs over, whose S is made for the next sweep
+    const bool next_has_outputs = next < n;
+    if (next + k <= n) {
+      // The next block lies inside the plane: every row is real and every output exists.
+      const float* p = row(next);
+      for (int64_t c = 0; c < Group; ++c) {
+        g[c] = O::load(p + c * O::width);
+        s[c] = O::load(row(next + k - 1) + c * O::width);
+        O::store(s_next + (k - 1) * kWidth + c * O::width, s[c]);
+        O::store(out + (start + 1) * out_stride + c * O::width,
+                 O::max(g[c], O::load(s_this + kWidth + c * O::width)));
+      }
+      for (int64_t q = 1; q + 1 < k; ++q) {
+        const float* p_forward = row(next + q);
+        const float* p_backward = row(next + k - 1 - q);
+        const float* s_row = s_this + (q + 1) * kWidth;
+        float* s_back = s_next + (k - 1 - q) * kWidth;
+        float* o = out + (start + q + 1) * out_stride;
+        for (int64_t c = 0; c < Group; ++c) {
+          g[c] = O::max(O::load(p_forward + c * O::width), g[c]);
+          O::store(o + c * O::width, O::max(g[c], O::load(s_row + c * O::width)));
+          s[c] = O::max(s[c], O::load(p_backward + c * O::width));
+          O::store(s_back + c * O::width, s[c]);
+        }
+      }
+      const float* p_first = row(next);
+      for (int64_t c = 0; c < Group; ++c) {
+        s[c] = O::max(s[c], O::load(p_first + c * O::width));
+        O::store(s_next + c * O::width, s[c]);
+        O::store(out + next * out_stride + c * O::width, s[c]);  // output `next` fills its block
+      }
+      continue;
+    }
+    for (int64_t c = 0; c < Group; ++c)
+      s[c] = O::set(kMinusInf);
+    for (int64_t q = 0; q < k; ++q) {
+      // G at p[next + q], for output start + q + 1.
+      const int64_t i = start + q + 1;
+      if (q + 1 < k && i < n) {
+        const int64_t j = next + q;
+        if (real(j)) {
+          const float* p = row(j);
+          for (int64_t c = 0; c < Group; ++c) {
+            const F v = O::load(p + c * O::width);
+            g[c] = q == 0 ? v : O::max(v, g[c]);
+          }
+        } else if (q == 0) {
+          for (int64_t c = 0; c < Group; ++c)
+            g[c] = O::set(kMinusInf);
+        }
+        const float* s_row = s_this + (q + 1) * kWidth;
+        float* o = out + i * out_stride;
+        for (int64_t c = 0; c < Group; ++c)
+          O::store(o + c * O::width, O::max(g[c], O::load(s_row + c * O::width)));
+      } else if (!next_has_outputs) {
+        break;
+      }
+      // S of the next block at its row k - 1 - q.
+      if (next_has_outputs) {
+        const int64_t q_back = k - 1 - q, j = next + q_back;
+        if (real(j)) {
+          const float* p = row(j);
+          for (int64_t c = 0; c < Group; ++c)
+            s[c] = O::max(s[c], O::load(p + c * O::width));
+        }
+        if (next + q_back < n) {
+          for (int64_t c = 0; c < Group; ++c)
+            O::store(s_next + q_back * kWidth + c * O::width, s[c]);
+        }
+      }
+    }
+    if (next_has_outputs) {
+      for (int64_t c = 0; c < Group; ++c)
+        O::store(out + next * out_stride + c * O::width, s[c]);  // output `next` fills its block
+    }
+  }
+}
+
+static_assert(4 * V::width <= kVanHerkGroupFloats, "van_herk_values' groups fit its scratch");
+
+// van_herk_values_group over the w columns of a strip: four vectors at a time, then one, then
+// single lanes. suffix: 2 min(2r + 1, n) kVanHerkGroupFloats floats.
+inline void van_herk_values(const float* t, int64_t n, int64_t w, int64_t stride, int64_t r,
+                            float* out, int64_t out_stride, float* suffix) noexcept {
+  int64_t c = 0;
+  if constexpr (V::width > 1) {
+    for (; c + 4 * V::width <= w; c += 4 * V::width)
+      van_herk_values_group<V, 4>(t + c, n, stride, r, out + c, out_stride, suffix);
+    for (; c + V::width <= w; c += V::width)
+      van_herk_values_group<V, 1>(t + c, n, stride, r, out + c, out_stride, suffix);
+  }
+  for (; c + 4 <= w; c += 4)
+    van_herk_values_group<ScalarOps, 4>(t + c, n, stride, r, out + c, out_stride, suffix);
+  for (; c < w; ++c)
+    van_herk_values_group<ScalarOps, 1>(t + c, n, stride, r, out + c, out_stride, suffix);
 }
 
 inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, float* out,
                          float* argcol, float* argrow, float* scratch) noexcept {
   const int64_t rh = min_i64(radius, w - 1);  // a window of r >= w - 1 already spans the row
   const int64_t rv = min_i64(radius, h - 1);
-  float* t = scratch;  // h * w: the row maxima
-  float* rows = t + h * w;
+  const bool want_index = argcol != nullptr;
+  const int64_t direct_max = want_index ? kDirectMaxRadius : direct_max_radius_values(w);
+  // The row maxima, h rows of w. When both passes are the value-only van Herk they are padded to
+  // t_stride: with a power-of-two width, rows a multiple of 4 KB apart share an L1 set, which the
+  // transposed stores and the column pass's reads then thrash.
+  const bool values_van_herk = !want_index && rh > direct_max && rv > direct_max;
+  const int64_t t_stride = values_van_herk ? w + kVanHerkRowPad : w;
+  float* t = scratch;
+  float* rows = t + h * w + h * kVanHerkRowPad;
+  float* rings = rows + 6 * w + 2 * kDirectMaxRadius;  // van Herk's buffers
   // Row pass.
-  for (int64_t i = 0; i < h; ++i) {
-    const float* row = a + i * w;
-    float* t_row = t + i * w;
-    float* col_row = argcol ? argcol + i * w : nullptr;
-    if (rh == 0) {
-      for (int64_t j = 0; j < w; ++j)
-        t_row[j] = row[j];
-      if (col_row) {
+  if (rh == 0) {
+    copy_floats(a, h * w, t);
+    if (want_index) {
+      for (int64_t i = 0; i < h; ++i) {
         for (int64_t j = 0; j < w; ++j)
-          col_row[j] = index_bits(j);
+          argcol[i * w + j] = index_bits(j);
       }
-    } else if (rh <= kDirectMaxRadius) {
-      dilate_row_direct(row, w, rh, t_row, col_row, rows);
-    } else {
-      break;  // large r: all rows at once below, vectorised on the transposed plane
     }
-  }
-  if (rh > kDirectMaxRadius) {
+  } else if (rh <= direct_max) {
+    for (int64_t i = 0; i < h; ++i)
+      dilate_row_direct(a + i * w, w, rh, t + i * w, want_index ? argcol + i * w : nullptr, rows);
+  } else {
     // The row pass is the column pass of the transposed plane, a strip of kVanHerkRowStrip rows
     // at a time: van Herk vectorised along what were the columns, its smallest-row tie rule the
     // smallest column here.
-    float* rings = rows + 6 * w + 2 * kDirectMaxRadius;
-    const int64_t ring = van_herk_rows(w, rh) * kVanHerkRowStrip;
-    float* a_t = rings + 4 * ring;  // each w x kVanHerkRowStrip
-    float* t_t = a_t + kVanHerkRowStrip * w;
-    float* index_t = t_t + kVanHerkRowStrip * w;
-    for (int64_t i0 = 0; i0 < h; i0 += kVanHerkRowStrip) {
-      const int64_t strip = min_i64(kVanHerkRowStrip, h - i0);
-      transpose(a + i0 * w, strip, w, a_t);
-      dilate_columns_van_herk(a_t, w, strip, strip, rh, t_t, argcol ? index_t : nullptr, rings,
-                              rings + ring, rings + 2 * ring, rings + 3 * ring);
-      transpose(t_t, w, strip, t + i0 * w);
-      if (argcol) transpose(index_t, w, strip, argcol + i0 * w);
+    constexpr int64_t kStrip = kVanHerkRowStrip;
+    for (int64_t i0 = 0; i0 < h; i0 += kStrip) {
+      const int64_t strip = min_i64(kStrip, h - i0);
+      if (want_index) {
+        const int64_t ring = van_herk_rows(w, rh) * kStrip;
+        float* a_t = rings + 4 * ring;  // each w x strip
+        float* t_t = a_t + kStrip * w;
+        float* index_t = t_t + kStrip * w;
+        transpose(a + i0 * w, strip, w, w, a_t, strip);
+        dilate_columns_van_herk(a_t, w, strip, strip, rh, t_t, index_t, rings, rings + ring,
+                                rings + 2 * ring, rings + 3 * ring);
+        transpose(t_t, w, strip, strip, t + i0 * w, w);
+        transpose(index_t, w, strip, strip, argcol + i0 * w, w);
+      } else {
+        float* a_t = rings;  // each w x kStrip
+        float* t_t = a_t + kStrip * w;
+        transpose(a + i0 * w, strip, w, w, a_t, kStrip);
+        van_herk_values(a_t, w, strip, kStrip, rh, t_t, kStrip, t_t + kStrip * w);
+        transpose(t_t, w, strip, kStrip, t + i0 * t_stride, t_stride);
+      }
     }
   }
   // Column pass.
   if (rv == 0) {
-    for (int64_t p = 0; p < h * w; ++p)
-      out[p] = t[p];
-    if (argrow) {
-      for (int64_t i = 0; i < h; ++i) {
-        for (int64_t j = 0; j < w; ++j)
-          argrow[i * w + j] = index_bits(i);
-      }
+    copy_floats(t, h * w, out);
+    if (want_index) {
+      for (int64_t i = 0; i < h; ++i)
+        fill_floats(index_bits(i), w, argrow + i * w);
     }
-  } else if (rv <= kDirectMaxRadius) {
+  } else if (rv <= direct_max) {
     dilate_columns_direct(t, h, w, rv, out, argrow);
-  } else {
+  } else if (want_index) {
     // Whole rows: they stream through the cache in order (strips of columns would read rows a
     // page apart, which the prefetchers do not follow), and the ring buffers fit in L2.
-    float* rings = rows + 6 * w + 2 * kDirectMaxRadius;
     const int64_t ring = van_herk_rows(h, rv) * w;
     dilate_columns_van_herk(t, h, w, w, rv, out, argrow, rings, rings + ring, rings + 2 * ring,
                             rings + 3 * ring);
+  } else {
+    van_herk_values(t, h, w, t_stride, rv, out, w, rings);
   }
 }
 

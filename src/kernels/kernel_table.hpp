@@ -22,6 +22,18 @@ struct EdgeParams {
 // Radii up to this use the direct window scan; larger ones van Herk / Gil-Werman (3 compares per
 // pixel and pass, whatever r).
 inline constexpr int64_t kDirectMaxRadius = 12;
+// Without arg-max indices (prev's dilation in the loss, lol::dilate), van Herk is cheaper than the
+// direct scan beyond this radius: no index lanes, and whole-register transposes for the row pass.
+// Measured on AVX-512: from r = 3 on planes up to 256 wide; wide planes (1024) stream from
+// beyond L2, where the direct scan's sequential rows keep it ahead up to r = 5.
+inline int64_t direct_max_radius_values(int64_t width) {
+  return width < 512 ? 2 : 5;
+}
+// The value-only van Herk runs groups of at most this many columns side by side (four vectors of
+// the widest target): its scratch is sized for it.
+inline constexpr int64_t kVanHerkGroupFloats = 64;
+// Floats of padding per row of the row maxima when both passes are the value-only van Herk.
+inline constexpr int64_t kVanHerkRowPad = 16;
 // The dilation's backward gathers the 2r + 1 candidates of each pixel up to this radius and
 // scatters beyond (the same sums in the same order): measured, the scatter wins from r = 8.
 inline constexpr int64_t kGatherMaxRadius = 6;

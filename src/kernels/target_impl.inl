@@ -11,6 +11,8 @@
 #include "kernels/kernel_table.hpp"
 
 #ifdef LOL_TARGET_ARCH
+#include <immintrin.h>
+
 #include <xsimd/xsimd.hpp>
 #endif
 
@@ -19,6 +21,8 @@ namespace LOL_TARGET_NS {
 namespace {
 
 #include "kernels/ops.inl"
+
+#include "kernels/transpose.inl"
 
 #include "kernels/dilate_kernels.inl"
 #include "kernels/edges_kernels.inl"

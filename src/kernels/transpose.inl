@@ -1,0 +1,130 @@
+// Transposes of float tiles, for the kernels that run a pass along rows as a pass along columns
+// (the value-only van Herk row pass). Included by target_impl.inl inside a per-target namespace.
+//
+// A tile is V::width x V::width, transposed in registers with the target's shuffles; which code a
+// target gets follows V::width (not the compiler's flags alone), so that a -march=native build
+// still gives each target its own width.
+
+template <int64_t Width>
+struct TileTranspose {
+  // out[j * out_stride + i] = in[i * in_stride + j] for i, j < Width.
+  static void run(const float* in, int64_t in_stride, float* out, int64_t out_stride) noexcept {
+    for (int64_t i = 0; i < Width; ++i) {
+      for (int64_t j = 0; j < Width; ++j)
+        out[j * out_stride + i] = in[i * in_stride + j];
+    }
+  }
+};
+
+#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+// GCC 12 warns inside its own avx512fintrin.h (_mm512_undefined_ps, the self-initialised
+// placeholder of the unmasked shuffles): a known false positive.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+template <>
+struct TileTranspose<16> {
+  static void run(const float* in, int64_t in_stride, float* out, int64_t out_stride) noexcept {
+    __m512 rows[16], pairs[16];
+    for (int i = 0; i < 16; ++i)
+      rows[i] = _mm512_loadu_ps(in + i * in_stride);
+    // Within each 128-bit lane L (columns 4L .. 4L + 3): rows 2i, 2i + 1 interleaved.
+    for (int i = 0; i < 8; ++i) {
+      pairs[2 * i] = _mm512_unpacklo_ps(rows[2 * i], rows[2 * i + 1]);
+      pairs[2 * i + 1] = _mm512_unpackhi_ps(rows[2 * i], rows[2 * i + 1]);
+    }
+    // quads[g][c], lane L: rows 4g .. 4g + 3 of column 4L + c.
+    __m512 quads[4][4];
+    for (int g = 0; g < 4; ++g) {
+      const __m512d lo = _mm512_castps_pd(pairs[4 * g]), hi = _mm512_castps_pd(pairs[4 * g + 1]);
+      const __m512d lo2 = _mm512_castps_pd(pairs[4 * g + 2]);
+      const __m512d hi2 = _mm512_castps_pd(pairs[4 * g + 3]);
+      quads[g][0] = _mm512_castpd_ps(_mm512_unpacklo_pd(lo, lo2));
+      quads[g][1] = _mm512_castpd_ps(_mm512_unpackhi_pd(lo, lo2));
+      quads[g][2] = _mm512_castpd_ps(_mm512_unpacklo_pd(hi, hi2));
+      quads[g][3] = _mm512_castpd_ps(_mm512_unpackhi_pd(hi, hi2));
+    }
+    // Column 4L + c is lane L of quads[0..3][c].
+    for (int c = 0; c < 4; ++c) {
+      const __m512 low01 = _mm512_shuffle_f32x4(quads[0][c], quads[1][c], 0x44);
+      const __m512 low23 = _mm512_shuffle_f32x4(quads[2][c], quads[3][c], 0x44);
+      const __m512 high01 = _mm512_shuffle_f32x4(quads[0][c], quads[1][c], 0xEE);
+      const __m512 high23 = _mm512_shuffle_f32x4(quads[2][c], quads[3][c], 0xEE);
+      _mm512_storeu_ps(out + (0 + c) * out_stride, _mm512_shuffle_f32x4(low01, low23, 0x88));
+      _mm512_storeu_ps(out + (4 + c) * out_stride, _mm512_shuffle_f32x4(low01, low23, 0xDD));
+      _mm512_storeu_ps(out + (8 + c) * out_stride, _mm512_shuffle_f32x4(high01, high23, 0x88));
+      _mm512_storeu_ps(out + (12 + c) * out_stride, _mm512_shuffle_f32x4(high01, high23, 0xDD));
+    }
+  }
+};
+#pragma GCC diagnostic pop
+#endif
+
+#if defined(LOL_TARGET_ARCH) && defined(__AVX__)
+template <>
+struct TileTranspose<8> {
+  static void run(const float* in, int64_t in_stride, float* out, int64_t out_stride) noexcept {
+    __m256 rows[8], pairs[8];
+    for (int i = 0; i < 8; ++i)
+      rows[i] = _mm256_loadu_ps(in + i * in_stride);
+    for (int i = 0; i < 4; ++i) {
+      pairs[2 * i] = _mm256_unpacklo_ps(rows[2 * i], rows[2 * i + 1]);
+      pairs[2 * i + 1] = _mm256_unpackhi_ps(rows[2 * i], rows[2 * i + 1]);
+    }
+    // quads[g][c], lane L: rows 4g .. 4g + 3 of column 4L + c.
+    __m256 quads[2][4];
+    for (int g = 0; g < 2; ++g) {
+      const __m256d lo = _mm256_castps_pd(pairs[4 * g]), hi = _mm256_castps_pd(pairs[4 * g + 1]);
+      const __m256d lo2 = _mm256_castps_pd(pairs[4 * g + 2]);
+      const __m256d hi2 = _mm256_castps_pd(pairs[4 * g + 3]);
+      quads[g][0] = _mm256_castpd_ps(_mm256_unpacklo_pd(lo, lo2));
+      quads[g][1] = _mm256_castpd_ps(_mm256_unpackhi_pd(lo, lo2));
+      quads[g][2] = _mm256_castpd_ps(_mm256_unpacklo_pd(hi, hi2));
+      quads[g][3] = _mm256_castpd_ps(_mm256_unpackhi_pd(hi, hi2));
+    }
+    for (int c = 0; c < 4; ++c) {
+      _mm256_storeu_ps(out + c * out_stride,
+                       _mm256_permute2f128_ps(quads[0][c], quads[1][c], 0x20));
+      _mm256_storeu_ps(out + (4 + c) * out_stride,
+                       _mm256_permute2f128_ps(quads[0][c], quads[1][c], 0x31));
+    }
+  }
+};
+#endif
+
+#if defined(LOL_TARGET_ARCH) && defined(__SSE2__)
+template <>
+struct TileTranspose<4> {
+  static void run(const float* in, int64_t in_stride, float* out, int64_t out_stride) noexcept {
+    __m128 r0 = _mm_loadu_ps(in), r1 = _mm_loadu_ps(in + in_stride);
+    __m128 r2 = _mm_loadu_ps(in + 2 * in_stride), r3 = _mm_loadu_ps(in + 3 * in_stride);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    _mm_storeu_ps(out, r0);
+    _mm_storeu_ps(out + out_stride, r1);
+    _mm_storeu_ps(out + 2 * out_stride, r2);
+    _mm_storeu_ps(out + 3 * out_stride, r3);
+  }
+};
+#endif
+
+// out (cols x rows, rows out_stride apart) = the transpose of in (rows x cols, in_stride apart):
+// whole tiles in registers, the edges one float at a time.
+inline void transpose(const float* in, int64_t rows, int64_t cols, int64_t in_stride, float* out,
+                      int64_t out_stride) noexcept {
+  constexpr int64_t kTile = V::width;
+  const int64_t whole_rows = rows - rows % kTile, whole_cols = cols - cols % kTile;
+  for (int64_t i = 0; i < whole_rows; i += kTile) {
+    for (int64_t j = 0; j < whole_cols; j += kTile)
+      TileTranspose<kTile>::run(in + i * in_stride + j, in_stride, out + j * out_stride + i,
+                                out_stride);
+  }
+  if (whole_cols < cols) {
+    for (int64_t i = 0; i < whole_rows; ++i) {
+      for (int64_t j = whole_cols; j < cols; ++j)
+        out[j * out_stride + i] = in[i * in_stride + j];
+    }
+  }
+  for (int64_t i = whole_rows; i < rows; ++i) {
+    for (int64_t j = 0; j < cols; ++j)
+      out[j * out_stride + i] = in[i * in_stride + j];
+  }
+}
