@@ -70,8 +70,10 @@ foreach(target IN LISTS lol_targets)
   target_link_libraries(lol_kernels_${target} PRIVATE xsimd)
   lol_library_objects(lol_kernels_${target})
   if(target STREQUAL "avx512" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    # GCC 12 warns inside its own avx512fintrin.h (_mm512_undefined_ps): a known false positive.
-    target_compile_options(lol_kernels_${target} PRIVATE -Wno-maybe-uninitialized)
+    # GCC 12 warns inside its own avx512fintrin.h (the self-initialised _mm512_undefined_* that
+    # unmasked intrinsics pass as their merge source): a known false positive (GCC PR 105593).
+    target_compile_options(lol_kernels_${target} PRIVATE -Wno-maybe-uninitialized
+                                                          -Wno-uninitialized)
   endif()
   list(APPEND lol_objects $<TARGET_OBJECTS:lol_kernels_${target}>)
 endforeach()

@@ -1,7 +1,7 @@
-// Google Benchmark suite: each operator and the fused loss (value alone, value and gradient) on
-// DIAMOND's Atari batch (32, 3, 64, 64) at r = 1, 2, 4, 8, and on (8, 3, 256, 256) and
-// (1, 3, 1024, 1024) at r = 4, on 1 and 2 threads. LOL_SIMD selects the target of a run. Bytes
-// processed count what must stream: the inputs read and the outputs written.
+// Google Benchmark suite: each operator, its vector-Jacobian product, and the fused loss (value
+// alone, value and gradient) on DIAMOND's Atari batch (32, 3, 64, 64) at r = 1, 2, 4, 8, and on (8,
+// 3, 256, 256) and (1, 3, 1024, 1024) at r = 4, on 1 and 2 threads. LOL_SIMD selects the target of
+// a run. Bytes processed count what must stream: the inputs read and the outputs written.
 #include <benchmark/benchmark.h>
 
 #include <lol/lol.hpp>
@@ -82,6 +82,36 @@ void BM_Dilate(benchmark::State& state) {
   set_counters(state, s, 2);
 }
 
+// The vector-Jacobian products: the forward pass they need (E's factors, the dilation's arg-max)
+// is part of each call.
+void BM_EdgesBackward(benchmark::State& state) {
+  const lol::Shape& s = kShapes[state.range(0)];
+  const auto& x = frames(static_cast<int>(state.range(0)), 0);
+  const auto& seed = frames(static_cast<int>(state.range(0)), 2);
+  std::vector<float> grad(x.size());
+  lol::Options o;
+  o.num_threads = static_cast<int32_t>(state.range(1));
+  for (auto _ : state) {
+    lol::edges_backward(o, s, x.data(), seed.data(), grad.data());
+    benchmark::DoNotOptimize(grad.data());
+  }
+  set_counters(state, s, 3);
+}
+
+void BM_DilateBackward(benchmark::State& state) {
+  const lol::Shape& s = kShapes[state.range(0)];
+  const auto& x = frames(static_cast<int>(state.range(0)), 0);
+  const auto& seed = frames(static_cast<int>(state.range(0)), 2);
+  std::vector<float> grad(x.size());
+  const auto r = static_cast<int32_t>(state.range(1));
+  for (auto _ : state) {
+    lol::dilate_backward(s, x.data(), r, seed.data(), grad.data(),
+                         static_cast<int32_t>(state.range(2)));
+    benchmark::DoNotOptimize(grad.data());
+  }
+  set_counters(state, s, 3);
+}
+
 void BM_Loss(benchmark::State& state) {
   const int shape = static_cast<int>(state.range(0));
   const lol::Shape& s = kShapes[shape];
@@ -129,6 +159,14 @@ BENCHMARK(BM_Edges)
     ->ArgsProduct({{0, 1, 2}, {1, 2}})
     ->UseRealTime();
 BENCHMARK(BM_Dilate)
+    ->ArgNames({"shape", "r", "threads"})
+    ->Apply([](benchmark::internal::Benchmark* b) { atari_and_large(b, false); })
+    ->UseRealTime();
+BENCHMARK(BM_EdgesBackward)
+    ->ArgNames({"shape", "threads"})
+    ->ArgsProduct({{0, 1, 2}, {1, 2}})
+    ->UseRealTime();
+BENCHMARK(BM_DilateBackward)
     ->ArgNames({"shape", "r", "threads"})
     ->Apply([](benchmark::internal::Benchmark* b) { atari_and_large(b, false); })
     ->UseRealTime();

@@ -38,7 +38,7 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   }
   if (horizontal > direct_max_radius_values(width)) {
     values = larger(values, 2 * smaller(2 * horizontal + 1, width) * kVanHerkGroupFloats +
-                                2 * kVanHerkRowStrip * width);
+                                2 * kVanHerkValuesStrip * width);
   }
   // Row maxima (padded, kVanHerkRowPad), the row buffers, and van Herk's.
   return n + height * kVanHerkRowPad + 6 * width + 2 * kDirectMaxRadius +

@@ -30,7 +30,7 @@ inline void fill_floats(float value, int64_t count, float* to) noexcept {
 // the direct window scans get a compile-time length, so that they unroll into straight-line code
 // the CPU can overlap across pixels.
 template <int64_t N = 1, class Body>
-inline void with_taps(int64_t n, Body&& body) noexcept {
+LOL_ALWAYS_INLINE void with_taps(int64_t n, Body&& body) noexcept {
   if constexpr (N <= 2 * kDirectMaxRadius + 1) {
     if (n == N) return body(std::integral_constant<int64_t, N>{});
     with_taps<N + 1>(n, body);
@@ -49,13 +49,19 @@ inline void dilate_row_direct(const float* row, int64_t w, int64_t r, float* out
   copy_floats(row, w, pad + r);
   const int64_t span = 2 * r;
   if (!argcol) {
-    with_taps(span + 1, [&](auto taps) {
-      for_each_lane(w, [&](auto ops, int64_t j) {
+    with_taps(span + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+      for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
         using O = decltype(ops);
-        auto best = O::load(pad + j);
-        for (int64_t k = 1; k < decltype(taps)::value; ++k)
-          best = O::max(O::load(pad + j + k), best);
-        O::store(out + j, best);
+        constexpr int64_t kLanes = decltype(lanes)::value;
+        typename O::F best[kLanes];
+        for (int64_t u = 0; u < kLanes; ++u)
+          best[u] = O::load(pad + j + u * O::width);
+        for (int64_t k = 1; k < decltype(taps)::value; ++k) {
+          for (int64_t u = 0; u < kLanes; ++u)
+            best[u] = O::max(O::load(pad + j + u * O::width + k), best[u]);
+        }
+        for (int64_t u = 0; u < kLanes; ++u)
+          O::store(out + j + u * O::width, best[u]);
       });
     });
     return;
@@ -76,23 +82,32 @@ inline void dilate_row_direct(const float* row, int64_t w, int64_t r, float* out
     }
     return;
   }
-  with_taps(span + 1, [&](auto taps) {
-    for_each_lane(w, [&](auto ops, int64_t j) {
+  with_taps(span + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+    for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
       using O = decltype(ops);
-      auto best = O::load(pad + j);
-      auto offset = O::set(0.0f);
-      for (int64_t k = 1; k < decltype(taps)::value; ++k) {
-        const auto v = O::load(pad + j + k);
-        const auto greater = v > best;
-        best = O::select(greater, v, best);
-        offset = O::select(greater, O::set(static_cast<float>(k)), offset);
+      constexpr int64_t kLanes = decltype(lanes)::value;
+      typename O::F best[kLanes], offset[kLanes];
+      for (int64_t u = 0; u < kLanes; ++u) {
+        best[u] = O::load(pad + j + u * O::width);
+        offset[u] = O::set(0.0f);
       }
-      O::store(out + j, best);
-      // Only the left padding can win a tie (with -inf values): clamp it to column 0.
-      const auto first = O::iota() + O::set(static_cast<float>(j - r));
-      auto column = offset + first;
-      if (j < r) column = O::max(column, O::set(0.0f));
-      O::store(argcol + j, O::to_index_bits(column));
+      for (int64_t k = 1; k < decltype(taps)::value; ++k) {
+        for (int64_t u = 0; u < kLanes; ++u) {
+          const auto v = O::load(pad + j + u * O::width + k);
+          const auto greater = v > best[u];
+          best[u] = O::select(greater, v, best[u]);
+          offset[u] = O::select(greater, O::set(static_cast<float>(k)), offset[u]);
+        }
+      }
+      for (int64_t u = 0; u < kLanes; ++u) {
+        const int64_t c = j + u * O::width;
+        O::store(out + c, best[u]);
+        // Only the left padding can win a tie (with -inf values): clamp it to column 0.
+        const auto first = O::iota() + O::set(static_cast<float>(c - r));
+        auto column = offset[u] + first;
+        if (c < r) column = O::max(column, O::set(0.0f));
+        O::store(argcol + c, O::to_index_bits(column));
+      }
     });
   });
 }
@@ -104,26 +119,46 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
   for (int64_t i = 0; i < h; ++i) {
     const int64_t lo = max_i64(i - r, 0), hi = min_i64(i + r, h - 1);
     const float* first = t + lo * w;
-    with_taps(hi - lo + 1, [&](auto taps) {
+    with_taps(hi - lo + 1, [&](auto taps) LOL_INLINE_LAMBDA {
       constexpr int64_t kTaps = decltype(taps)::value;
-      for_each_lane(w, [&](auto ops, int64_t j) {
+      if (!want_index) {
+        for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
+          using O = decltype(ops);
+          constexpr int64_t kLanes = decltype(lanes)::value;
+          typename O::F best[kLanes];
+          for (int64_t u = 0; u < kLanes; ++u)
+            best[u] = O::load(first + j + u * O::width);
+          for (int64_t k = 1; k < kTaps; ++k) {
+            for (int64_t u = 0; u < kLanes; ++u)
+              best[u] = O::max(O::load(first + k * w + j + u * O::width), best[u]);
+          }
+          for (int64_t u = 0; u < kLanes; ++u)
+            O::store(out + i * w + j + u * O::width, best[u]);
+        });
+        return;
+      }
+      for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
         using O = decltype(ops);
-        auto best = O::load(first + j);
-        if (!want_index) {
-          for (int64_t k = 1; k < kTaps; ++k)
-            best = O::max(O::load(first + k * w + j), best);
-          O::store(out + i * w + j, best);
-          return;
-        }
-        auto index = O::set(index_bits(lo));
+        constexpr int64_t kLanes = decltype(lanes)::value;
+        typename O::F best[kLanes], index[kLanes];
+        for (int64_t u = 0; u < kLanes; ++u)
+          best[u] = O::load(first + j + u * O::width);
+
+        for (int64_t u = 0; u < kLanes; ++u)
+          index[u] = O::set(index_bits(lo));
         for (int64_t k = 1; k < kTaps; ++k) {
-          const auto v = O::load(first + k * w + j);
-          const auto greater = v > best;
-          best = O::select(greater, v, best);
-          index = O::select(greater, O::set(index_bits(lo + k)), index);
+          const auto row_index = O::set(index_bits(lo + k));
+          for (int64_t u = 0; u < kLanes; ++u) {
+            const auto v = O::load(first + k * w + j + u * O::width);
+            const auto greater = v > best[u];
+            best[u] = O::select(greater, v, best[u]);
+            index[u] = O::select(greater, row_index, index[u]);
+          }
         }
-        O::store(out + i * w + j, best);
-        O::store(argrow + i * w + j, index);
+        for (int64_t u = 0; u < kLanes; ++u) {
+          O::store(out + i * w + j + u * O::width, best[u]);
+          O::store(argrow + i * w + j + u * O::width, index[u]);
+        }
       });
     });
   }
@@ -168,13 +203,13 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
       float *g_row = at(g, i, m), *gi_row = at(gi, i, m);
       const float* t_row = t + i * stride;
       if (!want_index) {
-        for_each_lane(w, [&](auto ops, int64_t j) {
+        for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
           O::store(g_row + j, O::max(O::load(t_row + j), O::load(g_before + j)));
         });
         continue;
       }
-      for_each_lane(w, [&](auto ops, int64_t j) {
+      for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
         using O = decltype(ops);
         const auto v = O::load(t_row + j), before = O::load(g_before + j);
         const auto greater = v > before;
@@ -187,13 +222,13 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
       float *h_row = at(h, i, m), *hi_row = at(hi, i, m);
       const float* t_row = t + i * stride;
       if (!want_index) {
-        for_each_lane(w, [&](auto ops, int64_t j) {
+        for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
           O::store(h_row + j, O::max(O::load(h_after + j), O::load(t_row + j)));
         });
         continue;
       }
-      for_each_lane(w, [&](auto ops, int64_t j) {
+      for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
         using O = decltype(ops);
         const auto v = O::load(t_row + j), after = O::load(h_after + j);
         const auto at_least = v >= after;
@@ -219,14 +254,14 @@ inline void dilate_columns_van_herk(const float* t, int64_t height, int64_t w, i
       const float *h_a = at(h, a, m - 1), *g_b = at(g, b, m), *hi_a = at(hi, a, m - 1),
                   *gi_b = at(gi, b, m);
       if (!arg_row) {
-        for_each_lane(w, [&](auto ops, int64_t j) {
+        for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
           // h covers the smaller indices: it wins ties.
           O::store(out_row + j, O::max(O::load(g_b + j), O::load(h_a + j)));
         });
         continue;
       }
-      for_each_lane(w, [&](auto ops, int64_t j) {
+      for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
         using O = decltype(ops);
         const auto hv = O::load(h_a + j), gv = O::load(g_b + j);
         const auto take_h = hv >= gv;  // h covers the smaller indices: it wins ties
@@ -410,7 +445,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
     // The row pass is the column pass of the transposed plane, a strip of kVanHerkRowStrip rows
     // at a time: van Herk vectorised along what were the columns, its smallest-row tie rule the
     // smallest column here.
-    constexpr int64_t kStrip = kVanHerkRowStrip;
+    const int64_t kStrip = want_index ? kVanHerkRowStrip : kVanHerkValuesStrip;
     for (int64_t i0 = 0; i0 < h; i0 += kStrip) {
       const int64_t strip = min_i64(kStrip, h - i0);
       if (want_index) {
@@ -477,22 +512,47 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       O::store(tg + p, O::set(0.0f) + O::load(seed + p));  // from +0, like every other sum
     });
   } else if (rv <= kGatherMaxRadius) {
-    for (int64_t k = 0; k < h; ++k) {
-      const int64_t lo = max_i64(k - rv, 0), hi = min_i64(k + rv, h - 1);
-      const float mine = index_bits(k);
+    // kBlock output rows at a time share the rows they gather from: each row of argrow and seed
+    // is loaded once per block, not once per output row. A row outside an output's window never
+    // names it, so every output may look at every row of the block's span (adding +0).
+    constexpr int64_t kBlock = 4;
+    for (int64_t k0 = 0; k0 < h; k0 += kBlock) {
+      const int64_t lo = max_i64(k0 - rv, 0), hi = min_i64(k0 + kBlock - 1 + rv, h - 1);
       const float* arg_first = argrow + lo * w;
       const float* seed_first = seed + lo * w;
-      with_taps(hi - lo + 1, [&](auto taps) {
-        for_each_lane(w, [&](auto ops, int64_t j) {
+      if (k0 + kBlock <= h) {
+        with_taps(hi - lo + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+          for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+            using O = decltype(ops);
+            typename O::F total[kBlock], mine[kBlock];
+            for (int64_t m = 0; m < kBlock; ++m) {
+              total[m] = O::set(0.0f);
+              mine[m] = O::set(index_bits(k0 + m));
+            }
+            for (int64_t i = 0; i < decltype(taps)::value; ++i) {
+              const auto arg = O::load(arg_first + i * w + j);
+              const auto value = O::load(seed_first + i * w + j);
+              for (int64_t m = 0; m < kBlock; ++m)
+                total[m] = O::add_where_index_equal(total[m], arg, mine[m], value);
+            }
+            for (int64_t m = 0; m < kBlock; ++m)
+              O::store(tg + (k0 + m) * w + j, total[m]);
+          });
+        });
+        continue;
+      }
+      for (int64_t k = k0; k < h; ++k) {  // the last rows, one at a time
+        for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
           auto total = O::set(0.0f);
-          for (int64_t i = 0; i < decltype(taps)::value; ++i) {
-            total = total + O::where_index_equal(O::load(arg_first + i * w + j), O::set(mine),
-                                                 O::load(seed_first + i * w + j));
+          const auto mine = O::set(index_bits(k));
+          for (int64_t i = 0; i <= hi - lo; ++i) {
+            total = O::add_where_index_equal(total, O::load(arg_first + i * w + j), mine,
+                                             O::load(seed_first + i * w + j));
           }
           O::store(tg + k * w + j, total);
         });
-      });
+      }
     }
   } else {
     fill_floats(0.0f, h * w, tg);
@@ -517,16 +577,24 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       }
       copy_floats(col_row, w, index_pad + rh);
       copy_floats(tg_row, w, value_pad + rh);
-      with_taps(2 * rh + 1, [&](auto taps) {
-        for_each_lane(w, [&](auto ops, int64_t c) {
+      with_taps(2 * rh + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+        for_each_lane_group(w, [&](auto ops, int64_t c, auto lanes) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
-          const auto mine = O::to_index_bits(O::iota() + O::set(static_cast<float>(c)));
-          auto total = O::set(0.0f);
-          for (int64_t d = 0; d < decltype(taps)::value; ++d) {
-            total = total + O::where_index_equal(O::load(index_pad + c + d), mine,
-                                                 O::load(value_pad + c + d));
+          constexpr int64_t kLanes = decltype(lanes)::value;
+          typename O::F total[kLanes], mine[kLanes];
+          for (int64_t u = 0; u < kLanes; ++u) {
+            total[u] = O::set(0.0f);
+            mine[u] = O::to_index_bits(O::iota() + O::set(static_cast<float>(c + u * O::width)));
           }
-          O::store(sums + c, total);
+          for (int64_t d = 0; d < decltype(taps)::value; ++d) {
+            for (int64_t u = 0; u < kLanes; ++u) {
+              const int64_t at = c + u * O::width + d;
+              total[u] = O::add_where_index_equal(total[u], O::load(index_pad + at), mine[u],
+                                                  O::load(value_pad + at));
+            }
+          }
+          for (int64_t u = 0; u < kLanes; ++u)
+            O::store(sums + c + u * O::width, total[u]);
         });
       });
     } else {
@@ -535,7 +603,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
         sums[index_at(col_row, j)] += tg_row[j];
     }
     if (accumulate) {
-      for_each_lane(w, [&](auto ops, int64_t c) {
+      for_each_lane(w, [&](auto ops, int64_t c) LOL_INLINE_LAMBDA {
         using O = decltype(ops);
         O::store(out + c, O::load(out + c) + O::load(sums + c));
       });

@@ -32,6 +32,8 @@ inline int64_t direct_max_radius_values(int64_t width) {
 // The value-only van Herk runs groups of at most this many columns side by side (four vectors of
 // the widest target): its scratch is sized for it.
 inline constexpr int64_t kVanHerkGroupFloats = 64;
+// The value-only van Herk's row pass runs on strips of this many rows, transposed.
+inline constexpr int64_t kVanHerkValuesStrip = 16;
 // Floats of padding per row of the row maxima when both passes are the value-only van Herk.
 inline constexpr int64_t kVanHerkRowPad = 16;
 // The dilation's backward gathers the 2r + 1 candidates of each pixel up to this radius and

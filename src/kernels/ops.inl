@@ -23,10 +23,11 @@ struct ScalarOps {
   // Lane numbers 0, 1, ... as floats; and a float holding a whole number < 2^24 turned into the
   // int32 bit pattern that index_bits() stores.
   static F iota() noexcept { return 0.0f; }
-  // value where the index bits of a and b are equal, else +0. Compared as integers: index bits
-  // are denormal floats, which a caller's denormals-are-zero mode would make all equal.
-  static F where_index_equal(F a, F b, F value) noexcept {
-    return __builtin_memcmp(&a, &b, sizeof a) == 0 ? value : 0.0f;
+  // total + value where the index bits of a and b are equal, else total. Compared as integers:
+  // index bits are denormal floats, which a caller's denormals-are-zero mode would make all equal.
+  // For any total but -0 (sums from +0 never are) this is total + (equal ? value : +0).
+  static F add_where_index_equal(F total, F a, F b, F value) noexcept {
+    return __builtin_memcmp(&a, &b, sizeof a) == 0 ? total + value : total;
   }
   static F to_index_bits(F whole) noexcept {
     const int32_t i = static_cast<int32_t>(whole);
@@ -57,10 +58,12 @@ struct VectorOps {
     return F::load_aligned(lanes);
   }
   static F to_index_bits(F whole) noexcept { return xsimd::bitwise_cast<F>(xsimd::to_int(whole)); }
-  static F where_index_equal(F a, F b, F value) noexcept {
+  // One masked add where the target has mask registers.
+  static F add_where_index_equal(F total, F a, F b, F value) noexcept {
     using I = xsimd::batch<int32_t, Arch>;
     const auto equal = xsimd::bitwise_cast<I>(a) == xsimd::bitwise_cast<I>(b);
-    return xsimd::bitwise_cast<F>(xsimd::select(equal, xsimd::bitwise_cast<I>(value), I(0)));
+    return xsimd::bitwise_cast<F>(
+        xsimd::select(equal, xsimd::bitwise_cast<I>(total + value), xsimd::bitwise_cast<I>(total)));
   }
   // Lanes added in index order (xsimd 8.1's hadd needs AVX512DQ and fixes no order).
   static float sum(F a) noexcept {
@@ -85,9 +88,15 @@ inline float index_bits(int64_t index) noexcept {
   return f;
 }
 
-// Calls body(ops, j) for j in [0, n): full vectors of V first, then scalar lanes.
+// Calls body(ops, j) for j in [0, n): full vectors of V first, then scalar lanes. Always inlined:
+// out of line, the body would reload the pointers it captures after every vector store (the
+// intrinsics' vector types may alias anything).
+#define LOL_ALWAYS_INLINE __attribute__((always_inline)) inline
+// The same for a lambda, written after its parameters (the window scans' bodies, and the arrays
+// of vectors they hold, stay in registers only when inlined).
+#define LOL_INLINE_LAMBDA __attribute__((always_inline))
 template <class Body>
-inline void for_each_lane(int64_t n, Body&& body) noexcept {
+LOL_ALWAYS_INLINE void for_each_lane(int64_t n, Body&& body) noexcept {
   int64_t j = 0;
   if constexpr (V::width > 1) {
     for (; j + V::width <= n; j += V::width)
@@ -95,6 +104,22 @@ inline void for_each_lane(int64_t n, Body&& body) noexcept {
   }
   for (; j < n; ++j)
     body(ScalarOps{}, j);
+}
+
+// Calls body(ops, j, lanes) for j in [0, n), `lanes` (a std::integral_constant) vectors of ops at
+// a time: four of V while they fit, then one, then scalar lanes. For kernels whose every vector is
+// a chain of dependent operations (window scans): four independent chains hide their latency.
+template <class Body>
+LOL_ALWAYS_INLINE void for_each_lane_group(int64_t n, Body&& body) noexcept {
+  int64_t j = 0;
+  for (; j + 4 * V::width <= n; j += 4 * V::width)
+    body(V{}, j, std::integral_constant<int64_t, 4>{});
+  if constexpr (V::width > 1) {
+    for (; j + V::width <= n; j += V::width)
+      body(V{}, j, std::integral_constant<int64_t, 1>{});
+  }
+  for (; j < n; ++j)
+    body(ScalarOps{}, j, std::integral_constant<int64_t, 1>{});
 }
 
 inline int64_t min_i64(int64_t a, int64_t b) noexcept {

@@ -17,10 +17,6 @@ struct TileTranspose {
 };
 
 #if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
-// GCC 12 warns inside its own avx512fintrin.h (_mm512_undefined_ps, the self-initialised
-// placeholder of the unmasked shuffles): a known false positive.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wuninitialized"
 template <>
 struct TileTranspose<16> {
   static void run(const float* in, int64_t in_stride, float* out, int64_t out_stride) noexcept {
@@ -56,7 +52,6 @@ struct TileTranspose<16> {
     }
   }
 };
-#pragma GCC diagnostic pop
 #endif
 
 #if defined(LOL_TARGET_ARCH) && defined(__AVX__)
