@@ -15,34 +15,23 @@ namespace kernels {
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   const int64_t vertical = radius < height - 1 ? radius : height - 1;
   const int64_t horizontal = radius < width - 1 ? radius : width - 1;
-  const int64_t n = height * width;
   auto smaller = [](int64_t a, int64_t b) { return a < b ? a : b; };
   auto larger = [](int64_t a, int64_t b) { return a > b ? a : b; };
-  // With indices, van Herk keeps two blocks of 2r + 1 rows in each of its four ring buffers (the
-  // row pass runs on transposed strips: `width` rows of kVanHerkRowStrip floats), and the row pass
-  // three transposed strips (input, maxima, indices).
-  auto ring = [&](int64_t rows, int64_t r, int64_t strip) {
-    return 2 * smaller(2 * r + 1, rows) * strip;
-  };
-  int64_t with_index = 0;
-  if (vertical > kDirectMaxRadius) with_index = 4 * ring(height, vertical, width);
-  if (horizontal > kDirectMaxRadius) {
-    with_index = larger(
-        with_index, 4 * ring(width, horizontal, kVanHerkRowStrip) + 3 * kVanHerkRowStrip * width);
+  // Van Herk (dilate_plane, with or without indices: sized for with): two blocks of backward
+  // maxima and their indices (at most `rows` rows each) for a group of columns, and for the row
+  // pass three transposed strips (input, maxima, indices).
+  const int64_t direct_max =
+      smaller(direct_max_radius(width, false), direct_max_radius(width, true));
+  int64_t van_herk = 0;
+  if (vertical > direct_max) {
+    van_herk = 4 * smaller(2 * vertical + 1, height) * kVanHerkGroupFloats;
   }
-  // Without, two blocks of backward maxima (at most `rows` rows each) for a group of columns, and
-  // for the row pass two transposed strips.
-  int64_t values = 0;
-  if (vertical > direct_max_radius_values(width)) {
-    values = 2 * smaller(2 * vertical + 1, height) * kVanHerkGroupFloats;
+  if (horizontal > direct_max) {
+    van_herk = larger(van_herk, 4 * smaller(2 * horizontal + 1, width) * kVanHerkGroupFloats +
+                                    3 * kVanHerkRowStrip * width);
   }
-  if (horizontal > direct_max_radius_values(width)) {
-    values = larger(values, 2 * smaller(2 * horizontal + 1, width) * kVanHerkGroupFloats +
-                                2 * kVanHerkValuesStrip * width);
-  }
-  // Row maxima (padded, kVanHerkRowPad), the row buffers, and van Herk's.
-  return n + height * kVanHerkRowPad + 6 * width + 2 * kDirectMaxRadius +
-         larger(with_index, values);
+  // The row maxima (rows padded by kVanHerkRowPad), the direct scans' row buffers, van Herk's.
+  return height * (width + kVanHerkRowPad) + 6 * width + 2 * kDirectMaxRadius + van_herk;
 }
 
 }  // namespace kernels

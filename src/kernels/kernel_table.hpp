@@ -19,29 +19,30 @@ struct EdgeParams {
   float ramp_scale = 0.125f;  // dE/dn on the ramp
 };
 
-// Radii up to this use the direct window scan; larger ones van Herk / Gil-Werman (3 compares per
-// pixel and pass, whatever r).
+// The direct window scan costs 2r + 1 taps per pixel and pass; van Herk / Gil-Werman three
+// compares whatever r, plus transposes for the row pass. The direct scan runs up to
+// direct_max_radius(), the crossover measured on AVX-512 (docs/performance.md): without indices,
+// van Herk wins from r = 3 on planes up to 256 wide, while on wide planes (1024), which stream
+// from beyond L2, the direct scan's sequential rows keep it ahead up to r = 5; with indices, from
+// r = kDirectMaxRadiusIndexed + 1. kDirectMaxRadius bounds every direct scan (and the unrolled
+// window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
-// Without arg-max indices (prev's dilation in the loss, lol::dilate), van Herk is cheaper than the
-// direct scan beyond this radius: no index lanes, and whole-register transposes for the row pass.
-// Measured on AVX-512: from r = 3 on planes up to 256 wide; wide planes (1024) stream from
-// beyond L2, where the direct scan's sequential rows keep it ahead up to r = 5.
-inline int64_t direct_max_radius_values(int64_t width) {
+inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
+inline int64_t direct_max_radius(int64_t width, bool with_index) {
+  if (with_index) return kDirectMaxRadiusIndexed;
   return width < 512 ? 2 : 5;
 }
-// The value-only van Herk runs groups of at most this many columns side by side (four vectors of
-// the widest target): its scratch is sized for it.
+// Van Herk runs groups of at most this many columns side by side (four vectors of the widest
+// target): its scratch is sized for it.
 inline constexpr int64_t kVanHerkGroupFloats = 64;
-// The value-only van Herk's row pass runs on strips of this many rows, transposed.
-inline constexpr int64_t kVanHerkValuesStrip = 16;
-// Floats of padding per row of the row maxima when both passes are the value-only van Herk.
+// Van Herk's row pass runs on strips of this many rows, transposed, so that the strips stay in
+// cache whatever the plane's size.
+inline constexpr int64_t kVanHerkRowStrip = 16;
+// Floats of padding per row of the row maxima when both passes are van Herk.
 inline constexpr int64_t kVanHerkRowPad = 16;
 // The dilation's backward gathers the 2r + 1 candidates of each pixel up to this radius and
 // scatters beyond (the same sums in the same order): measured, the scatter wins from r = 8.
 inline constexpr int64_t kGatherMaxRadius = 6;
-// Van Herk's row pass runs on strips of this many rows, transposed, so that its strip and its
-// four two-block ring buffers stay in cache whatever the plane's size.
-inline constexpr int64_t kVanHerkRowStrip = 16;
 
 // Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
 inline int64_t edges_scratch(int64_t width) {
