@@ -85,11 +85,11 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
     auto* counts = reinterpret_cast<int64_t*>(ws.get(worker));
     TransitionPlane t(ws.get(worker) + count_slots, shape.height, shape.width);
     t.compute(k, params, planes, prev, next, item, none, true, ro.symmetric);
-    int32_t r = quantile_distance(t.e_next, t.to_prev, mask, ro.mask_threshold, n, none,
+    int32_t r = quantile_distance(k, t.e_next, t.to_prev, mask, ro.mask_threshold, n, none,
                                   ro.quantile, counts);
     if (ro.symmetric) {
-      const int32_t back = quantile_distance(t.e_prev, t.to_next, mask, ro.mask_threshold, n, none,
-                                             ro.quantile, counts);
+      const int32_t back = quantile_distance(k, t.e_prev, t.to_next, mask, ro.mask_threshold, n,
+                                             none, ro.quantile, counts);
       r = back > r ? back : r;
     }
     per_plane[item] = r == none ? cap : r;

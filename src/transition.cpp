@@ -4,56 +4,6 @@
 
 namespace lol::detail {
 
-void chessboard_distance(const float* e, int64_t h, int64_t w, int32_t cap,
-                         int32_t* distance) noexcept {
-  const int64_t n = h * w;
-  for (int64_t p = 0; p < n; ++p)
-    distance[p] = e[p] > 0.0f ? 0 : cap;
-  // Every value stays <= cap, so min(d, neighbour + 1) needs no clamp (cap < INT32_MAX).
-  auto min3_plus1 = [](const int32_t* row, int64_t j, int64_t width) {
-    int32_t m = row[j];
-    if (j > 0) m = row[j - 1] < m ? row[j - 1] : m;
-    if (j + 1 < width) m = row[j + 1] < m ? row[j + 1] : m;
-    return m + 1;
-  };
-  // Forward: the three neighbours above (independent across j: vectorisable), then the left one.
-  for (int64_t i = 0; i < h; ++i) {
-    int32_t* row = distance + i * w;
-    if (i > 0) {
-      const int32_t* up = row - w;
-      row[0] = row[0] < min3_plus1(up, 0, w) ? row[0] : min3_plus1(up, 0, w);
-      for (int64_t j = 1; j + 1 < w; ++j) {
-        int32_t m = up[j - 1] < up[j] ? up[j - 1] : up[j];
-        m = up[j + 1] < m ? up[j + 1] : m;
-        row[j] = row[j] < m + 1 ? row[j] : m + 1;
-      }
-      if (w > 1)
-        row[w - 1] = row[w - 1] < min3_plus1(up, w - 1, w) ? row[w - 1] : min3_plus1(up, w - 1, w);
-    }
-    for (int64_t j = 1; j < w; ++j)
-      row[j] = row[j] < row[j - 1] + 1 ? row[j] : row[j - 1] + 1;
-  }
-  // Backward: the three neighbours below, then the right one.
-  for (int64_t i = h - 1; i >= 0; --i) {
-    int32_t* row = distance + i * w;
-    if (i + 1 < h) {
-      const int32_t* down = row + w;
-      row[0] = row[0] < min3_plus1(down, 0, w) ? row[0] : min3_plus1(down, 0, w);
-      for (int64_t j = 1; j + 1 < w; ++j) {
-        int32_t m = down[j - 1] < down[j] ? down[j - 1] : down[j];
-        m = down[j + 1] < m ? down[j + 1] : m;
-        row[j] = row[j] < m + 1 ? row[j] : m + 1;
-      }
-      if (w > 1) {
-        row[w - 1] =
-            row[w - 1] < min3_plus1(down, w - 1, w) ? row[w - 1] : min3_plus1(down, w - 1, w);
-      }
-    }
-    for (int64_t j = w - 2; j >= 0; --j)
-      row[j] = row[j] < row[j + 1] + 1 ? row[j] : row[j + 1] + 1;
-  }
-}
-
 int64_t quantile_rank(double q, int64_t total) noexcept {
   // ceil(q n), forgiving q's float rounding: 0.3f * 10 is 3.0000001, and means the 3rd.
   const double exact = q * static_cast<double>(total);
@@ -61,26 +11,11 @@ int64_t quantile_rank(double q, int64_t total) noexcept {
   return rank < 1 ? 1 : (rank > total ? total : rank);
 }
 
-int32_t quantile_distance(const float* target, const int32_t* distance, const float* mask,
-                          float mask_threshold, int64_t n, int32_t cap, double q,
-                          int64_t* counts) noexcept {
-  if (q >= 1.0) {
-    // The exact maximum: a branch-free pass (no counting), 0 when there is no target.
-    int32_t largest = 0;
-    if (mask) {
-      for (int64_t p = 0; p < n; ++p) {
-        const bool counted = target[p] > 0.0f && mask[p] >= mask_threshold;
-        const int32_t d = counted ? distance[p] : 0;
-        largest = d > largest ? d : largest;
-      }
-    } else {
-      for (int64_t p = 0; p < n; ++p) {
-        const int32_t d = target[p] > 0.0f ? distance[p] : 0;
-        largest = d > largest ? d : largest;
-      }
-    }
-    return largest;
-  }
+int32_t quantile_distance(const kernels::KernelTable& k, const float* target,
+                          const int32_t* distance, const float* mask, float mask_threshold,
+                          int64_t n, int32_t cap, double q, int64_t* counts) noexcept {
+  // The exact maximum: a branch-free pass (no counting), 0 when there is no target.
+  if (q >= 1.0) return k.max_distance(target, distance, mask, mask_threshold, n);
   for (int32_t r = 0; r <= cap; ++r)
     counts[r] = 0;
   int64_t total = 0;
@@ -117,8 +52,8 @@ void TransitionPlane::compute(const kernels::KernelTable& k, const kernels::Edge
   const int64_t h = planes.height, w = planes.width;
   k.edges(params, planes.read(prev, item, copy_prev_), h, w, e_prev, nullptr, nullptr, scratch_);
   k.edges(params, planes.read(next, item, copy_next_), h, w, e_next, nullptr, nullptr, scratch_);
-  if (want_to_prev) chessboard_distance(e_prev, h, w, cap, to_prev);
-  if (want_to_next) chessboard_distance(e_next, h, w, cap, to_next);
+  if (want_to_prev) k.chessboard_distance(e_prev, h, w, cap, to_prev);
+  if (want_to_next) k.chessboard_distance(e_next, h, w, cap, to_next);
 }
 
 }  // namespace lol::detail

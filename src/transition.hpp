@@ -1,6 +1,7 @@
 // What the estimators (light_cone.cpp, static_mask.cpp) compute for one (sample, channel) plane of
 // a transition prev -> next: the edge maps of both frames (their supports are E > 0) and the
-// chessboard distance from every pixel to each support.
+// chessboard distance from every pixel to each support (the kernel table's chessboard_distance:
+// two raster passes over the 8-neighbourhood, exact for this metric, linear time).
 #pragma once
 
 #include <cstdint>
@@ -10,17 +11,12 @@
 
 namespace lol::detail {
 
-// Chessboard (L-infinity) distance from every pixel of an (h, w) plane to the nearest pixel with
-// e[p] > 0, capped at `cap` (every pixel gets `cap` when there is none). Two raster passes over
-// the 8-neighbourhood: exact for this metric, linear time.
-void chessboard_distance(const float* e, int64_t h, int64_t w, int32_t cap,
-                         int32_t* distance) noexcept;
-
 // The ceil(q n)-th smallest of the distances at the n target pixels (target[p] > 0 and, with a
 // mask, mask[p] >= mask_threshold); 0 when n = 0. Distances are <= cap; counts: cap + 1 entries.
-int32_t quantile_distance(const float* target, const int32_t* distance, const float* mask,
-                          float mask_threshold, int64_t n, int32_t cap, double q,
-                          int64_t* counts) noexcept;
+// q = 1 (the exact maximum) is k's max_distance kernel.
+int32_t quantile_distance(const kernels::KernelTable& k, const float* target,
+                          const int32_t* distance, const float* mask, float mask_threshold,
+                          int64_t n, int32_t cap, double q, int64_t* counts) noexcept;
 
 // ceil(q * total) clamped to [1, total], forgiving q's float rounding.
 int64_t quantile_rank(double q, int64_t total) noexcept;

@@ -80,6 +80,16 @@ struct KernelTable {
   LossSums (*loss_terms)(const float* e_pred, const float* e_prev, const float* d_prev,
                          float* d_pred, const float* mask, int64_t count, float kappa,
                          float* g) noexcept;
+
+  // The chessboard (L-infinity) distance from every pixel of an (h, w) plane to the nearest pixel
+  // with e > 0, capped at cap < INT32_MAX (every pixel gets cap when there is none).
+  void (*chessboard_distance)(const float* e, int64_t height, int64_t width, int32_t cap,
+                              int32_t* distance) noexcept;
+
+  // The largest distance[p] over the n pixels with target[p] > 0 and, when mask is not null,
+  // mask[p] >= threshold; 0 when there is none.
+  int32_t (*max_distance)(const float* target, const int32_t* distance, const float* mask,
+                          float threshold, int64_t count) noexcept;
 };
 
 const KernelTable& scalar_table() noexcept;

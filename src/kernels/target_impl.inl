@@ -21,6 +21,7 @@ namespace {
 #include "kernels/ops.inl"
 
 #include "kernels/dilate_kernels.inl"
+#include "kernels/distance_kernels.inl"
 #include "kernels/edges_kernels.inl"
 #include "kernels/loss_kernels.inl"
 
@@ -35,6 +36,8 @@ const KernelTable& LOL_TARGET_TABLE() noexcept {
       &LOL_TARGET_NS::dilate_plane,
       &LOL_TARGET_NS::dilate_backward_plane,
       &LOL_TARGET_NS::loss_terms_plane,
+      &LOL_TARGET_NS::chessboard_distance_plane,
+      &LOL_TARGET_NS::max_distance_plane,
   };
   return table;
 }
