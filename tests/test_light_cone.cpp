@@ -7,7 +7,9 @@
 #include <lol/error.hpp>
 #include <lol/light_cone.hpp>
 
+#include <algorithm>
 #include <climits>
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -133,6 +135,98 @@ INSTANTIATE_TEST_SUITE_P(Options, RadiusVsBruteForce,
                                            RadiusCase{false, 0.8f, false, -1},
                                            RadiusCase{true, 0.5f, true, -1},
                                            RadiusCase{false, 1.0f, true, 3}));
+
+// The distance transform (a per-target kernel: run by every LOL_SIMD target of the suite) on
+// rows and columns of one pixel, widths on both sides of every vector width, empty, sparse and
+// dense supports and small and large caps. The quantiles at the target pixels' ranks recover
+// their whole sorted list of distances, which must be the brute-force one: for each target pixel,
+// the chessboard distance to the nearest source pixel, capped. On small planes a mask that keeps
+// one pixel reads every target pixel's distance alone.
+TEST(LightCone, DistanceTransformAtEveryRankOnOddSizes) {
+  std::mt19937 rng(77);
+  const std::pair<int64_t, int64_t> sizes[] = {
+      {1, 1},   {1, 2},  {1, 7},   {1, 33},  {1, 70},  {2, 1},  {7, 1},   {33, 1},
+      {2, 2},   {3, 15}, {5, 16},  {4, 17},  {9, 31},  {6, 32}, {11, 33}, {17, 8},
+      {16, 48}, {7, 49}, {13, 64}, {10, 65}, {21, 79}, {32, 40}};
+  int64_t checked = 0;
+  std::set<int32_t> seen;
+  for (const auto& [h, w] : sizes) {
+    const int64_t n = h * w;
+    // Frames: dots on a dark ground at a density, or, for a negative density, -density random
+    // sprites. Random contrasts: strong ones give thick edges, faint ones thin, broken supports
+    // with isolated pixels near the dead zone.
+    auto frame = [&](double density) {
+      std::vector<float> x(n, -1.0f);
+      std::uniform_real_distribution<float> value(-1.0f, 1.0f);
+      if (density >= 0.0) {
+        std::bernoulli_distribution dot(density);
+        for (float& v : x)
+          if (dot(rng)) v = value(rng);
+        return x;
+      }
+      // The sprites of the test above, on a grey ground, with a little noise.
+      std::vector<double> planes(n);
+      const auto sprites = ref::random_sprites(rng, static_cast<int64_t>(-density), 1, h, w);
+      ref::draw_sprites(sprites, 1, h, w, 0, 0, 0.0, 0.005, rng, planes.data());
+      return ref::to_float(planes);
+    };
+    for (double source_density : {0.0, 0.01, 0.05, 0.3, -1.0, -3.0}) {
+      for (double target_density : {0.02, 0.5, -2.0, -6.0}) {
+        const std::vector<float> prev = frame(source_density), next = frame(target_density);
+        const lol::Shape shape{1, 1, h, w, lol::Layout::nchw};
+        std::vector<float> e_prev(n), e_next(n);
+        lol::edges({}, shape, prev.data(), e_prev.data());
+        lol::edges({}, shape, next.data(), e_next.data());
+        std::vector<int64_t> exact;  // every target pixel's distance, INT64_MAX for no source
+        std::vector<float> one_pixel(n, 0.0f);
+        for (int64_t p = 0; p < n; ++p) {
+          if (!(e_next[p] > 0.0f)) continue;
+          int64_t best = INT64_MAX;
+          for (int64_t s = 0; s < n; ++s) {
+            if (!(e_prev[s] > 0.0f)) continue;
+            best = std::min(best, std::max(std::abs(p / w - s / w), std::abs(p % w - s % w)));
+          }
+          exact.push_back(best);
+          if (n <= 300) {
+            // Small planes: this pixel's distance alone, through a mask that keeps only it.
+            one_pixel[p] = 1.0f;
+            int32_t r = -1;
+            lol::light_cone_radius({}, {}, shape, prev.data(), next.data(), one_pixel.data(), &r);
+            one_pixel[p] = 0.0f;
+            ASSERT_EQ(r, std::min<int64_t>(best, std::max(h, w))) << h << "x" << w << " at " << p;
+            ++checked;
+          }
+        }
+        std::sort(exact.begin(), exact.end());
+        for (int32_t max_radius : {-1, 0, 1, 3, 1000}) {
+          const int64_t cap = max_radius >= 0 ? max_radius : std::max(h, w);
+          std::vector<int32_t> expect;
+          for (int64_t d : exact)
+            expect.push_back(static_cast<int32_t>(std::min(d, cap)));
+          lol::RadiusOptions ro;
+          ro.max_radius = max_radius;
+          int32_t r = -1;
+          lol::light_cone_radius({}, ro, shape, prev.data(), next.data(), nullptr, &r);
+          ASSERT_EQ(r, expect.empty() ? 0 : expect.back()) << h << "x" << w << " cap " << cap;
+          // Both ends of every run of equal distances (the list is sorted: that pins all of it).
+          const auto total = static_cast<int64_t>(expect.size());
+          for (int64_t k = 1; k <= total; ++k) {
+            const bool first = k == 1 || expect[k - 2] != expect[k - 1];
+            const bool last = k == total || expect[k] != expect[k - 1];
+            if (!first && !last) continue;
+            ro.quantile = static_cast<float>((static_cast<double>(k) - 0.5) / total);
+            lol::light_cone_radius({}, ro, shape, prev.data(), next.data(), nullptr, &r);
+            ASSERT_EQ(r, expect[k - 1]) << h << "x" << w << " cap " << cap << " rank " << k;
+            ++checked;
+            seen.insert(r);
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 2000);
+  EXPECT_GE(seen.size(), 20u) << "many distances, the caps among them";
+}
 
 // Full-contrast sprites moved by exactly d pixels (Chebyshev) give r = d, for every d.
 TEST(LightCone, MovingSpritesGiveTheirDisplacement) {
