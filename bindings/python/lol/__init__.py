@@ -188,21 +188,97 @@ def _radius_options(quantile=1.0, mask_threshold=0.5, symmetric=False, max_radiu
     return o
 
 
+# The per-call cost of the small entry points (the radius of one transition is tens of
+# microseconds) is mostly building the option structs: they are built once per distinct set of
+# keyword values and reused (the library only reads them). Keys carry each value's type, and
+# floats by their bits (-0.0 and 0.0 stay apart); a value that is not hashable is not cached, and
+# a set of values that raises is never stored, so every error is raised as before.
+_CACHE_LIMIT = 256
+_options_cache = {}
+_radius_options_cache = {}
+
+
+def _key_of(value):
+    return value.hex() if type(value) is float else (type(value), value)
+
+
+def _cached(cache, build, key, *args, **kwargs):
+    try:
+        found = cache.get(key)
+    except TypeError:  # unhashable: build it every time
+        return build(*args, **kwargs)
+    if found is None:
+        found = build(*args, **kwargs)
+        if len(cache) >= _CACHE_LIMIT:
+            cache.clear()
+        cache[key] = found
+    return found
+
+
+def _options_cached(options):
+    key = tuple((name, _key_of(value)) for name, value in options.items())
+    return _cached(_options_cache, _options, key, **options)
+
+
+def _radius_options_cached(quantile, mask_threshold, symmetric, max_radius):
+    key = (_key_of(quantile), _key_of(mask_threshold), _key_of(symmetric), _key_of(max_radius))
+    return _cached(_radius_options_cache, _radius_options, key, quantile, mask_threshold,
+                   symmetric, max_radius)
+
+
+# lol_light_cone_radius once more, taking the arrays as addresses (ints) and the structs by
+# reference, so that a call needs no ctypes pointer objects.
+_light_cone_radius_by_address = _lib._FuncPtr(("lol_light_cone_radius", _lib))
+_light_cone_radius_by_address.restype = ctypes.c_int
+_light_cone_radius_by_address.argtypes = [
+    ctypes.POINTER(_library.Options), ctypes.POINTER(_library.RadiusOptions),
+    ctypes.POINTER(_library.Shape), ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+    ctypes.c_void_p]
+
+
+def _shape_of(dims, layout):
+    if layout not in _LAYOUTS:
+        raise ValueError(f"layout must be 'nchw' or 'nhwc', not {layout!r}")
+    b, x, y, z = dims
+    if layout == "nchw":
+        return _library.Shape(b, x, y, z, 0)
+    return _library.Shape(b, z, x, y, 1)
+
+
+def _light_cone_radius(prev_dims, prev_address, next_dims, next_address, mask_dims, mask_address,
+                       layout, new_out, quantile, mask_threshold, symmetric, max_radius, options):
+    """light_cone_radius on arrays already checked to be float32 and contiguous, given by their
+    dimensions (tuples) and addresses; new_out(batch) returns (the int32 output, its address)."""
+    if next_dims != prev_dims:
+        raise ValueError(f"next must have prev's shape {prev_dims}, not {next_dims}")
+    shape = _shape_of(prev_dims, layout)
+    if mask_dims is not None and mask_dims != (shape.height, shape.width):
+        raise ValueError(f"mask must have shape (H, W) = ({shape.height}, {shape.width}), not "
+                         f"{mask_dims}")
+    ro = _radius_options_cached(quantile, mask_threshold, symmetric, max_radius)
+    o = _options_cached(options)
+    out, out_address = new_out(shape.batch)
+    _check(_light_cone_radius_by_address(o, ro, shape, prev_address, next_address, mask_address,
+                                         out_address))
+    return out
+
+
+def _new_radii(batch):
+    out = np.empty(batch, np.int32)
+    return out, out.ctypes.data
+
+
 def light_cone_radius(prev, next, mask=None, layout="nchw", quantile=1.0, mask_threshold=0.5,
                       symmetric=False, max_radius=-1, **options):
     """r_t per transition prev[b] -> next[b] (int32 array of B entries)."""
     prev = _frames(prev, "prev")
     next = _frames(next, "next")
-    if next.shape != prev.shape:
-        raise ValueError(f"next must have prev's shape {prev.shape}, not {next.shape}")
-    shape = _shape(prev, layout)
-    mask = _mask(mask, shape.height, shape.width)
-    ro = _radius_options(quantile, mask_threshold, symmetric, max_radius)
-    out = np.empty(shape.batch, np.int32)
-    _check(_lib.lol_light_cone_radius(ctypes.byref(_options(**options)), ctypes.byref(ro),
-                                      ctypes.byref(shape), _fp(prev), _fp(next), _fp(mask),
-                                      _ip(out)))
-    return out
+    if mask is not None:
+        mask = _frames(mask, "mask", ndim=2)
+    return _light_cone_radius(prev.shape, prev.ctypes.data, next.shape, next.ctypes.data,
+                              None if mask is None else mask.shape,
+                              None if mask is None else mask.ctypes.data, layout, _new_radii,
+                              quantile, mask_threshold, symmetric, max_radius, options)
 
 
 class RadiusHistogram:

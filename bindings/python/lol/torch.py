@@ -74,10 +74,32 @@ def locality_loss(pred, prev, radius, sigma=None, mask=None, layout="nchw", **op
     return _LocalityLoss.apply(pred, prev, radius, sigma, mask, layout, options)
 
 
-def light_cone_radius(prev, next, mask=None, layout="nchw", **options):
+def _contiguous(tensor, name, ndim=4):
+    """_frames' checks, then the tensor itself when it is contiguous (else a contiguous copy):
+    what the library reads through its address."""
+    if not isinstance(tensor, torch.Tensor) or tensor.layout != torch.strided:
+        return _frames(tensor, name, ndim)  # raises, or an ndarray for the general path
+    if tensor.dtype != torch.float32 or tensor.device.type != "cpu" or tensor.dim() != ndim:
+        return _frames(tensor, name, ndim)  # raises with the message
+    return tensor if tensor.is_contiguous() else tensor.detach().contiguous()
+
+
+def _address(array):
+    return array.data_ptr() if isinstance(array, torch.Tensor) else array.ctypes.data
+
+
+def _new_radii(batch):
+    out = np.empty(batch, np.int32)  # with from_numpy, cheaper than torch.empty
+    return torch.from_numpy(out), out.ctypes.data
+
+
+def light_cone_radius(prev, next, mask=None, layout="nchw", quantile=1.0, mask_threshold=0.5,
+                      symmetric=False, max_radius=-1, **options):
     """r_t per transition, as an int32 tensor of B entries."""
-    p = _frames(prev, "prev")
-    n = _frames(next, "next")
-    m = None if mask is None else _frames(mask, "mask", ndim=2)
-    return torch.from_numpy(np.asarray(_lol.light_cone_radius(p, n, mask=m, layout=layout,
-                                                              **options)))
+    p = _contiguous(prev, "prev")
+    n = _contiguous(next, "next")
+    m = None if mask is None else _contiguous(mask, "mask", ndim=2)
+    return _lol._light_cone_radius(tuple(p.shape), _address(p), tuple(n.shape), _address(n),
+                                   None if m is None else tuple(m.shape),
+                                   None if m is None else _address(m), layout, _new_radii,
+                                   quantile, mask_threshold, symmetric, max_radius, options)

@@ -224,3 +224,66 @@ def test_estimators_from_python():
 def test_library_is_found_and_reports_itself():
     assert lol.version().count(".") == 2
     assert lol.simd_target() in ("scalar", "sse2", "avx2", "avx512")
+
+
+def test_radius_fast_path_keeps_every_check():
+    """light_cone_radius reads contiguous float32 tensors in place and reuses its option structs:
+    the same radii as the NumPy entry point for every kind of tensor, and the same errors."""
+    generator = torch.Generator().manual_seed(8)
+    prev = sprite_frames(generator, 4, 3, 24, 20, 0)
+    nxt = sprite_frames(generator, 4, 3, 24, 20, 2)
+    mask = torch.rand((24, 20), generator=generator)
+    expect = lol.light_cone_radius(prev.numpy(), nxt.numpy(), mask=mask.numpy(), quantile=0.9)
+    for p, n, m in ((prev, nxt, mask),
+                    (prev.requires_grad_(True), nxt, mask),  # read in place, no graph
+                    (prev.detach().transpose(2, 3).contiguous().transpose(2, 3), nxt, mask.t().t()),
+                    (prev.detach()[:, :, :, :], nxt.detach().clone(), mask.clone())):
+        got = lol.torch.light_cone_radius(p, n, mask=m, quantile=0.9)
+        assert got.dtype == torch.int32 and got.shape == (4,)
+        np.testing.assert_array_equal(got.numpy(), expect)
+    prev = prev.detach()
+    # A non-contiguous view is copied, not misread.
+    wide = torch.cat([prev, prev], dim=3)[:, :, :, ::2]
+    np.testing.assert_array_equal(lol.torch.light_cone_radius(wide, nxt).numpy(),
+                                  lol.light_cone_radius(wide.contiguous().numpy(), nxt.numpy()))
+    nhwc = prev.permute(0, 2, 3, 1)
+    np.testing.assert_array_equal(
+        lol.torch.light_cone_radius(nhwc, nxt.permute(0, 2, 3, 1), layout="nhwc").numpy(),
+        lol.light_cone_radius(prev.numpy(), nxt.numpy()))
+    # The errors, also right after the same call succeeded with valid values (cached structs).
+    lol.torch.light_cone_radius(prev, nxt, num_threads=1, edge_threshold=0.1)
+    with pytest.raises(TypeError, match="num_threads must be an int"):
+        lol.torch.light_cone_radius(prev, nxt, num_threads=True)
+    with pytest.raises(TypeError, match="num_threads must be an int"):
+        lol.torch.light_cone_radius(prev, nxt, num_threads=1.0)
+    with pytest.raises(TypeError, match="unknown option 'nope'"):
+        lol.torch.light_cone_radius(prev, nxt, nope=1)
+    with pytest.raises(TypeError, match="must be a number"):
+        lol.torch.light_cone_radius(prev, nxt, edge_threshold=[0.1])
+    with pytest.raises(lol.LolError, match="quantile"):
+        lol.torch.light_cone_radius(prev, nxt, quantile=0.0)
+    lol.torch.light_cone_radius(prev, nxt, quantile=1.0)
+    with pytest.raises(lol.LolError, match="quantile"):
+        lol.torch.light_cone_radius(prev, nxt, quantile=float("nan"))
+    with pytest.raises(TypeError, match="prev must be float32"):
+        lol.torch.light_cone_radius(prev.double(), nxt)
+    with pytest.raises(TypeError, match="next must be a torch.Tensor"):
+        lol.torch.light_cone_radius(prev, nxt.numpy())
+    with pytest.raises(ValueError, match="prev must have 4 dimensions"):
+        lol.torch.light_cone_radius(prev[0], nxt)
+    with pytest.raises(ValueError, match=r"next must have prev's shape \(4, 3, 24, 20\), not "
+                                         r"\(4, 3, 24, 19\)"):
+        lol.torch.light_cone_radius(prev, nxt[..., 1:])
+    with pytest.raises(ValueError, match=r"mask must have shape \(H, W\) = \(24, 20\), not "
+                                         r"\(20, 24\)"):
+        lol.torch.light_cone_radius(prev, nxt, mask=mask.t())
+    with pytest.raises(ValueError, match="layout must be"):
+        lol.torch.light_cone_radius(prev, nxt, layout="chwn")
+    with pytest.raises(lol.LolError, match="mask"):
+        lol.torch.light_cone_radius(prev, nxt, mask=mask + 1.0)
+    nan = prev.clone()
+    nan[1, 2, 3, 4] = float("nan")
+    with pytest.raises(lol.LolError, match=r"prev\[") as info:
+        lol.torch.light_cone_radius(nan, nxt)
+    assert info.value.status == 3
+    assert lol.torch.light_cone_radius(nan, nxt, check_finite=False).shape == (4,)
