@@ -3,9 +3,9 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <limits>
 
+#include "dispatch.hpp"
 #include "parallel.hpp"
 
 namespace lol::detail {
@@ -119,16 +119,10 @@ void check_radius(const char* api, int64_t radius, const char* name) {
 }
 
 namespace {
-// A branch-free scan of the exponent bits (the compiler vectorises it). NaN and Inf are the
-// floats whose exponent bits are all ones.
+// The scan of the exponent bits: NaN and Inf are the floats whose exponent bits are all ones
+// (a per-target kernel, src/kernels/finite_kernels.inl).
 bool all_finite(const float* data, int64_t count) noexcept {
-  uint32_t any_nonfinite = 0;
-  for (int64_t k = 0; k < count; ++k) {
-    uint32_t bits;
-    std::memcpy(&bits, data + k, sizeof bits);
-    any_nonfinite |= static_cast<uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
-  }
-  return any_nonfinite == 0;
+  return kernels().all_finite(data, count);
 }
 }  // namespace
 

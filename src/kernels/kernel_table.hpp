@@ -90,6 +90,9 @@ struct KernelTable {
   // mask[p] >= threshold; 0 when there is none.
   int32_t (*max_distance)(const float* target, const int32_t* distance, const float* mask,
                           float threshold, int64_t count) noexcept;
+
+  // Whether no float of data[0, count) is NaN or Inf.
+  bool (*all_finite)(const float* data, int64_t count) noexcept;
 };
 
 const KernelTable& scalar_table() noexcept;

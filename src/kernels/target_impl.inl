@@ -23,6 +23,7 @@ namespace {
 #include "kernels/dilate_kernels.inl"
 #include "kernels/distance_kernels.inl"
 #include "kernels/edges_kernels.inl"
+#include "kernels/finite_kernels.inl"
 #include "kernels/loss_kernels.inl"
 
 }  // namespace
@@ -38,6 +39,7 @@ const KernelTable& LOL_TARGET_TABLE() noexcept {
       &LOL_TARGET_NS::loss_terms_plane,
       &LOL_TARGET_NS::chessboard_distance_plane,
       &LOL_TARGET_NS::max_distance_plane,
+      &LOL_TARGET_NS::all_finite_floats,
   };
   return table;
 }
