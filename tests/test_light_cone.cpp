@@ -152,7 +152,8 @@ TEST(LightCone, DistanceTransformAtEveryRankOnOddSizes) {
       {16, 48}, {7, 49}, {13, 64}, {10, 65}, {21, 79}, {32, 40}};
   int64_t checked = 0;
   std::set<int32_t> seen;
-  for (const auto& [h, w] : sizes) {
+  for (const auto& size : sizes) {
+    const int64_t h = size.first, w = size.second;  // not a structured binding: lambdas use them
     const int64_t n = h * w;
     // Frames: dots on a dark ground at a density, or, for a negative density, -density random
     // sprites. Random contrasts: strong ones give thick edges, faint ones thin, broken supports
