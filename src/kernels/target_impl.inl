@@ -25,7 +25,9 @@ namespace {
 #include "kernels/transpose.inl"
 
 #include "kernels/dilate_kernels.inl"
+#include "kernels/distance_kernels.inl"
 #include "kernels/edges_kernels.inl"
+#include "kernels/finite_kernels.inl"
 #include "kernels/loss_kernels.inl"
 
 }  // namespace
@@ -39,6 +41,9 @@ const KernelTable& LOL_TARGET_TABLE() noexcept {
       &LOL_TARGET_NS::dilate_plane,
       &LOL_TARGET_NS::dilate_backward_plane,
       &LOL_TARGET_NS::loss_terms_plane,
+      &LOL_TARGET_NS::chessboard_distance_plane,
+      &LOL_TARGET_NS::max_distance_plane,
+      &LOL_TARGET_NS::all_finite_floats,
   };
   return table;
 }
