@@ -9,13 +9,18 @@
 
 inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t w, float* e,
                         float* gxq, float* gyq, float* scratch) noexcept {
-  float* s = scratch;      // s[1 + j]; s[0], s[w + 1] replicate the ends
-  float* d = s + (w + 2);  // d[1 + j]
+  // Row i's s and d are made while row i - 1 is finished: the horizontal pass reads them at
+  // offsets of -1 and +1 from where they were stored, and a load straddling two stores still in
+  // flight cannot be forwarded (it waits for both to reach the cache). Two buffers each.
+  float* s_rows[2] = {scratch, scratch + 2 * (w + 2)};  // s[1 + j]; s[0], s[w + 1] replicate
+  float* d_rows[2] = {scratch + (w + 2), scratch + 3 * (w + 2)};  // d[1 + j]
   const bool central = p.central;
-  for (int64_t i = 0; i < h; ++i) {
+  auto vertical = [&](int64_t i) {
     const float* up = x + max_i64(i - 1, 0) * w;
     const float* mid = x + i * w;
     const float* dn = x + min_i64(i + 1, h - 1) * w;
+    float* s = s_rows[i & 1];
+    float* d = d_rows[i & 1];
     for_each_lane(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
       const auto u = O::load(up + j), m = O::load(mid + j), n = O::load(dn + j);
@@ -26,6 +31,12 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
     s[w + 1] = s[w];
     d[0] = d[1];
     d[w + 1] = d[w];
+  };
+  vertical(0);
+  for (int64_t i = 0; i < h; ++i) {
+    if (i + 1 < h) vertical(i + 1);
+    const float* s = s_rows[i & 1];
+    const float* d = d_rows[i & 1];
 
     float* e_row = e + i * w;
     float* gxq_row = gxq ? gxq + i * w : nullptr;
@@ -58,26 +69,37 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
 inline void edges_backward_plane(const EdgeParams& p, const float* g, const float* gxq,
                                  const float* gyq, int64_t h, int64_t w, float scale, float* grad,
                                  float* scratch) noexcept {
-  float* as_ = scratch;       // h * w: dL/ds
-  float* bd = as_ + h * w;    // h * w: dL/dd
-  float* a = bd + h * w;      // w + 2: a[1 + j] = g * gxq, zero at both ends
-  float* b = a + (w + 2);     // w + 2: b[1 + j] = g * gyq
-  float* zero = b + (w + 2);  // w + 2 zeros: the rows outside the plane
+  float* as_ = scratch;     // h * w: dL/ds
+  float* bd = as_ + h * w;  // h * w: dL/dd
+  // a[1 + j] = g * gxq and b[1 + j] = g * gyq, zero at both ends; two of each, made a row ahead
+  // (as in edges_plane: the pass below reads them one float off from where they were stored).
+  float* a_rows[2] = {bd + h * w, bd + h * w + 2 * (w + 2)};
+  float* b_rows[2] = {bd + h * w + (w + 2), bd + h * w + 3 * (w + 2)};
+  float* zero = bd + h * w + 4 * (w + 2);  // w + 2 zeros: the rows outside the plane
   for (int64_t j = 0; j < w + 2; ++j)
     zero[j] = 0.0f;
-  a[0] = a[w + 1] = b[0] = b[w + 1] = 0.0f;
+  for (int64_t k = 0; k < 2; ++k)
+    a_rows[k][0] = a_rows[k][w + 1] = b_rows[k][0] = b_rows[k][w + 1] = 0.0f;
   const bool central = p.central;
-
-  for (int64_t i = 0; i < h; ++i) {
+  auto products = [&](int64_t i) {
     const float* g_row = g + i * w;
     const float* gxq_row = gxq + i * w;
     const float* gyq_row = gyq + i * w;
+    float* a = a_rows[i & 1];
+    float* b = b_rows[i & 1];
     for_each_lane(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
       const auto gv = O::load(g_row + j);
       O::store(a + 1 + j, gv * O::load(gxq_row + j));
       O::store(b + 1 + j, gv * O::load(gyq_row + j));
     });
+  };
+
+  products(0);
+  for (int64_t i = 0; i < h; ++i) {
+    if (i + 1 < h) products(i + 1);
+    const float* a = a_rows[i & 1];
+    const float* b = b_rows[i & 1];
     float* as_row = as_ + i * w;
     float* bd_row = bd + i * w;
     // gx[j] = s[j+1] - s[j-1]  =>  dL/ds[k] = a[k-1] - a[k+1];  gy[j] = d[j-1] + 2d[j] + d[j+1].
