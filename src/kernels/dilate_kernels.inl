@@ -471,10 +471,12 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
                                   bool accumulate, float* scratch) noexcept {
   const int64_t rh = min_i64(radius, w - 1);
   const int64_t rv = min_i64(radius, h - 1);
-  float* tg = scratch;            // h * w
-  float* index_pad = tg + h * w;  // w + 2 rh: argcol's row, its padding matching no column
-  float* value_pad = index_pad + w + 2 * kDirectMaxRadius;  // w + 2 rh: tg's row, padded with 0
-  float* sums = value_pad + w + 2 * kDirectMaxRadius;       // w: one row of routed sums
+  float* tg = scratch;  // h * w
+  // Two of each pad, filled a row ahead (the gather's loads straddle the copies' stores).
+  constexpr int64_t kPad = 2 * kDirectMaxRadius;
+  float* index_pads[2] = {tg + h * w, tg + h * w + (w + kPad)};  // argcol's row, padded with -1
+  float* value_pads[2] = {tg + h * w + 2 * (w + kPad), tg + h * w + 3 * (w + kPad)};  // tg's, 0
+  float* sums = tg + h * w + 4 * (w + kPad);  // w: one row of routed sums
 
   // Column pass's adjoint: seed -> tg.
   if (rv == 0) {
@@ -535,6 +537,18 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
 
   // Row pass's adjoint: tg -> grad, one row at a time.
   const bool gather = rh <= kGatherMaxRadius && w <= kFloatIndexLimit;
+  auto fill_pads = [&](int64_t k) {
+    if (!gather || rh == 0 || k >= h) return;
+    float* index_pad = index_pads[k & 1];
+    float* value_pad = value_pads[k & 1];
+    for (int64_t d = 0; d < rh; ++d) {
+      index_pad[d] = index_pad[rh + w + d] = index_bits(-1);
+      value_pad[d] = value_pad[rh + w + d] = 0.0f;
+    }
+    copy_floats(argcol + k * w, w, index_pad + rh);
+    copy_floats(tg + k * w, w, value_pad + rh);
+  };
+  fill_pads(0);
   for (int64_t k = 0; k < h; ++k) {
     const float* tg_row = tg + k * w;
     const float* col_row = argcol + k * w;
@@ -542,12 +556,9 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
     if (rh == 0) {
       copy_floats(tg_row, w, sums);
     } else if (gather) {
-      for (int64_t d = 0; d < rh; ++d) {
-        index_pad[d] = index_pad[rh + w + d] = index_bits(-1);
-        value_pad[d] = value_pad[rh + w + d] = 0.0f;
-      }
-      copy_floats(col_row, w, index_pad + rh);
-      copy_floats(tg_row, w, value_pad + rh);
+      fill_pads(k + 1);
+      const float* index_pad = index_pads[k & 1];
+      const float* value_pad = value_pads[k & 1];
       with_taps(2 * rh + 1, [&](auto taps) LOL_INLINE_LAMBDA {
         for_each_lane_group(w, [&](auto ops, int64_t c, auto lanes) LOL_INLINE_LAMBDA {
           using O = decltype(ops);

@@ -53,7 +53,7 @@ inline int64_t edges_backward_scratch(int64_t height, int64_t width) {
 }
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius);
 inline int64_t dilate_backward_scratch(int64_t height, int64_t width) {
-  return height * width + 3 * width + 4 * kDirectMaxRadius;
+  return height * width + 5 * width + 8 * kDirectMaxRadius;
 }
 
 // Partial sums of one plane of the loss, before N, w_b, lambda.
