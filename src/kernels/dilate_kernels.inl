@@ -92,9 +92,17 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
     }
     return;
   }
+  // With indices, row i + 1 is copied into a second pad while row i is scanned: the scan's loads
+  // straddle the copy's stores, which cannot be forwarded while in flight. (Measured: this pays
+  // with indices, and costs without them.)
+  float* pads[2] = {pad, pad + w + 2 * r};
+  for (int64_t k = 0; k < r; ++k)
+    pads[1][k] = pads[1][r + w + k] = kMinusInf;
+  copy_floats(a, w, pads[0] + r);
   with_taps(span + 1, [&](auto taps) LOL_INLINE_LAMBDA {
     for (int64_t i = 0; i < h; ++i) {
-      copy_floats(a + i * w, w, pad + r);
+      if (i + 1 < h) copy_floats(a + (i + 1) * w, w, pads[(i + 1) & 1] + r);
+      const float* row_pad = pads[i & 1];
       float* out = t + i * w;
       float* argcol = argcol_plane + i * w;
       for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
@@ -102,12 +110,12 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
         constexpr int64_t kLanes = decltype(lanes)::value;
         typename O::F best[kLanes], offset[kLanes];
         for (int64_t u = 0; u < kLanes; ++u) {
-          best[u] = O::load(pad + j + u * O::width);
+          best[u] = O::load(row_pad + j + u * O::width);
           offset[u] = O::set(0.0f);
         }
         for (int64_t k = 1; k < decltype(taps)::value; ++k) {
           for (int64_t u = 0; u < kLanes; ++u) {
-            const auto v = O::load(pad + j + u * O::width + k);
+            const auto v = O::load(row_pad + j + u * O::width + k);
             const auto greater = v > best[u];
             best[u] = O::select(greater, v, best[u]);
             offset[u] = O::select(greater, O::set(static_cast<float>(k)), offset[u]);
