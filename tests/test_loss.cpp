@@ -221,7 +221,7 @@ std::vector<Case> cases() {
   k.central = true;
   k.sum = true;
   all.push_back(k);
-  k = make_case({4, 2, 14, 9}, {1, 2, 7, 2});  // van Herk rows and columns at r = 7 (> 6)
+  k = make_case({4, 2, 14, 9}, {1, 2, 7, 2});  // van Herk rows and columns at r = 7
   k.masked = true;
   k.gated = true;
   all.push_back(k);
@@ -296,7 +296,7 @@ TEST(LossGradient, MatchesFiniteDifferencesSharpConeMaskGateCentral) {
 }
 
 TEST(LossGradient, MatchesFiniteDifferencesVanHerkRadius) {
-  Case k = make_case({1, 2, 20, 18}, {8});  // above kDirectMaxRadius = 6 in both passes
+  Case k = make_case({1, 2, 20, 18}, {8});  // van Herk in both passes
   k.kappa = 0.5f;
   check_finite_differences(k, 33);
 }
