@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates docs/performance.md: lol's Google Benchmark suite once per SIMD target, the OpenCV
 # comparison (dilation, distance transform, streaming bound), the PyTorch and SciPy comparisons
-# through the Python binding, all in this run on this machine. Takes about ten minutes.
+# through the Python binding, all in this run on this machine. Takes about five minutes. The
+# repetitions of every benchmark are interleaved at random, so that the machine's slow drifts
+# (it is shared) fall on all of them alike and the ratios between them stay fair.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -13,12 +15,13 @@ mkdir -p "$out"
 for target in scalar sse2 avx2 avx512; do
   echo "== lol_bench, LOL_SIMD=$target"
   LOL_SIMD=$target "$build/benchmarks/lol_bench" --benchmark_repetitions=3 \
+    --benchmark_enable_random_interleaving=true \
     --benchmark_report_aggregates_only=true --benchmark_min_time=0.1 \
     --benchmark_out="$out/lol_bench_$target.json" --benchmark_out_format=json >/dev/null
 done
 echo "== lol_bench_opencv"
 "$build/benchmarks/lol_bench_opencv" --benchmark_repetitions=3 \
-  --benchmark_report_aggregates_only=true --benchmark_out="$out/opencv.json" \
+  --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=true --benchmark_out="$out/opencv.json" \
   --benchmark_out_format=json >/dev/null
 export PYTHONPATH="$PWD/bindings/python" LOL_LIBRARY="$PWD/$build/liblol.so"
 echo "== PyTorch comparison"
