@@ -228,6 +228,17 @@ inline bool all_finite(const float* x, int64_t n) {
 
 // A status is fine unless it is LOL_ERR_INTERNAL or unknown; a failure's message must start
 // with the function's name.
+// The bytes lol_mask_estimator_save writes for e, which must succeed and fill what it asked for.
+inline std::vector<uint8_t> save(const lol_mask_estimator* e) {
+  size_t size = 0;
+  require(lol_mask_estimator_save(e, nullptr, 0, &size) == LOL_OK, "save (size) failed");
+  std::vector<uint8_t> bytes(size);
+  size_t written = 0;
+  require(lol_mask_estimator_save(e, bytes.data(), size, &written) == LOL_OK && written == size,
+          "save failed");
+  return bytes;
+}
+
 inline void check_status(int status, const char* api) {
   require(status >= LOL_OK && status < LOL_ERR_INTERNAL, "unexpected status",
           std::string(api) + " returned " + std::to_string(status));

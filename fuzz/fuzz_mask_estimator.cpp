@@ -10,16 +10,6 @@ using namespace lol_fuzz;
 
 namespace {
 
-std::vector<uint8_t> save(const lol_mask_estimator* e) {
-  size_t size = 0;
-  require(lol_mask_estimator_save(e, nullptr, 0, &size) == LOL_OK, "save (size) failed");
-  std::vector<uint8_t> bytes(size);
-  size_t written = 0;
-  require(lol_mask_estimator_save(e, bytes.data(), size, &written) == LOL_OK && written == size,
-          "save failed");
-  return bytes;
-}
-
 uint64_t transitions(const std::vector<uint8_t>& saved) {
   uint64_t v = 0;
   for (int k = 0; k < 8; ++k)

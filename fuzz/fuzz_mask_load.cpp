@@ -10,18 +10,6 @@
 
 using namespace lol_fuzz;
 
-namespace {
-
-std::vector<uint8_t> save(const lol_mask_estimator* e) {
-  size_t size = 0;
-  require(lol_mask_estimator_save(e, nullptr, 0, &size) == LOL_OK, "save (size) failed");
-  std::vector<uint8_t> bytes(size);
-  require(lol_mask_estimator_save(e, bytes.data(), size, &size) == LOL_OK, "save failed");
-  return bytes;
-}
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;
   const uint8_t mode = data[0];
