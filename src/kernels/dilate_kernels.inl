@@ -26,14 +26,28 @@ inline void fill_floats(float value, int64_t count, float* to) noexcept {
       count, [&](auto ops, int64_t j) { decltype(ops)::store(to + j, decltype(ops)::set(value)); });
 }
 
-// Calls body(std::integral_constant<int64_t, N>{}) with N = n, 1 <= n <= 2 kDirectMaxRadius + 1:
-// the direct window scans get a compile-time length, so that they unroll into straight-line code
-// the CPU can overlap across pixels.
+// The longest window any scan unrolls: a direct scan's 2r + 1 (r up to the largest
+// direct_max_radius()), or the backward's gathers: 2r + 1 along rows, and 2r + 4 rows for the
+// column stage's four outputs, r <= kGatherMaxRadius.
+constexpr int64_t kMaxTaps =
+    max_i64(2 * max_i64(kDirectMaxRadiusIndexed,
+                        max_i64(kDirectMaxRadiusValues, kDirectMaxRadiusValuesWide)) +
+                1,
+            2 * kGatherMaxRadius + 4);
+static_assert(kMaxTaps <= 2 * kDirectMaxRadius + 1,
+              "the scans' pads are sized by kDirectMaxRadius");
+
+// Calls body(std::integral_constant<int64_t, N>{}) with N = n, 1 <= n <= kMaxTaps: the window
+// scans get a compile-time length, so that they unroll into straight-line code the CPU can
+// overlap across pixels. Only the lengths in use are instantiated (each is a copy of the scan,
+// forced inline); a longer one would be a bug, and traps.
 template <int64_t N = 1, class Body>
 LOL_ALWAYS_INLINE void with_taps(int64_t n, Body&& body) noexcept {
-  if constexpr (N <= 2 * kDirectMaxRadius + 1) {
+  if constexpr (N <= kMaxTaps) {
     if (n == N) return body(std::integral_constant<int64_t, N>{});
     with_taps<N + 1>(n, body);
+  } else {
+    __builtin_trap();
   }
 }
 

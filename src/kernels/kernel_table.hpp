@@ -28,9 +28,11 @@ struct EdgeParams {
 // window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
 inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
+inline constexpr int64_t kDirectMaxRadiusValues = 2;      // planes under 512 wide
+inline constexpr int64_t kDirectMaxRadiusValuesWide = 5;  // planes 512 wide or more
 inline int64_t direct_max_radius(int64_t width, bool with_index) {
   if (with_index) return kDirectMaxRadiusIndexed;
-  return width < 512 ? 2 : 5;
+  return width < 512 ? kDirectMaxRadiusValues : kDirectMaxRadiusValuesWide;
 }
 // Van Herk runs groups of at most this many columns side by side (four vectors of the widest
 // target): its scratch is sized for it.

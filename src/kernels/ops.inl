@@ -122,9 +122,9 @@ LOL_ALWAYS_INLINE void for_each_lane_group(int64_t n, Body&& body) noexcept {
     body(ScalarOps{}, j, std::integral_constant<int64_t, 1>{});
 }
 
-inline int64_t min_i64(int64_t a, int64_t b) noexcept {
+constexpr int64_t min_i64(int64_t a, int64_t b) noexcept {
   return a < b ? a : b;
 }
-inline int64_t max_i64(int64_t a, int64_t b) noexcept {
+constexpr int64_t max_i64(int64_t a, int64_t b) noexcept {
   return a > b ? a : b;
 }
