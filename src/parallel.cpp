@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -21,6 +22,31 @@ int worker_count(int32_t num_threads, int64_t items) noexcept {
 }
 
 namespace {
+
+// How long a pool thread keeps polling for the next job before it sleeps, and the caller for its
+// helpers to finish. A loss call runs up to three jobs back to back (the finiteness scans, then
+// the planes), and a sleeping thread takes about 8 us to wake on a VM: polling closes those gaps
+// for the cost of a little idle CPU after each call.
+constexpr auto kSpinBeforeSleep = std::chrono::microseconds(100);
+
+inline void cpu_relax() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  asm volatile("yield");
+#endif
+}
+
+// Polls `ready` for up to kSpinBeforeSleep; true as soon as it holds.
+template <class Ready>
+bool spin_until(Ready ready) {
+  const auto deadline = std::chrono::steady_clock::now() + kSpinBeforeSleep;
+  for (int polls = 0;; ++polls) {
+    if (ready()) return true;
+    cpu_relax();
+    if ((polls & 63) == 63 && std::chrono::steady_clock::now() >= deadline) return ready();
+  }
+}
 
 // One job: items handed out by an atomic counter; each claimed item is done exactly once.
 struct Job {
@@ -74,11 +100,15 @@ class Pool {
     }
     wake_.notify_all();
     job.work(0);
+    {
+      // Every item is claimed once the caller runs out: late helpers need not join. Those that
+      // did must leave before the job (on this stack) ends.
+      const std::lock_guard<std::mutex> guard(lock_);
+      wanted_ = 0;
+    }
+    spin_until([&] { return running_.load(std::memory_order_acquire) == 0; });
     std::unique_lock<std::mutex> guard(lock_);
-    // Every item is claimed once the caller runs out: late helpers need not join. Those that did
-    // must leave before the job (on this stack) ends.
-    wanted_ = 0;
-    done_.wait(guard, [&] { return running_ == 0; });
+    done_.wait(guard, [&] { return running_.load(std::memory_order_acquire) == 0; });
     job_ = nullptr;
     return true;
   }
@@ -88,27 +118,34 @@ class Pool {
     uint64_t seen = 0;
     std::unique_lock<std::mutex> guard(lock_);
     for (;;) {
-      wake_.wait(guard, [&] { return stop_ || (generation_ != seen && wanted_ > 0); });
+      auto ready = [&] { return stop_ || (generation_.load() != seen && wanted_ > 0); };
+      if (!ready()) {
+        guard.unlock();
+        // Polled without the lock (only the generation); decided under it, below.
+        spin_until([&] { return generation_.load(std::memory_order_acquire) != seen; });
+        guard.lock();
+      }
+      wake_.wait(guard, ready);
       if (stop_) return;
-      seen = generation_;
+      seen = generation_.load();
       --wanted_;
-      ++running_;
+      running_.fetch_add(1);
       const int worker = ++joined_;  // 1 .. helpers: the job's per-worker buffers
       Job* job = job_;
       guard.unlock();
       job->work(worker);
       guard.lock();
-      --running_;
-      if (running_ == 0) done_.notify_all();
+      if (running_.fetch_sub(1) == 1) done_.notify_all();
     }
   }
 
   std::mutex use_;   // held by the one call using the pool
-  std::mutex lock_;  // guards the fields below
+  std::mutex lock_;  // guards the fields below (written under it; the atomics also read without)
   std::condition_variable wake_, done_;
   Job* job_ = nullptr;
-  int wanted_ = 0, joined_ = 0, running_ = 0;
-  uint64_t generation_ = 0;
+  int wanted_ = 0, joined_ = 0;
+  std::atomic<int> running_{0};
+  std::atomic<uint64_t> generation_{0};
   bool stop_ = false;
   std::vector<std::thread> threads_;
 };
