@@ -370,6 +370,30 @@ std::string SweepName(const ::testing::TestParamInfo<SweepCase>& info) {
 
 INSTANTIATE_TEST_SUITE_P(Dilate, DilateSweep, ::testing::ValuesIn(SweepCases()), SweepName);
 
+// Planes of 2^17 pixels or more dilate without indices rolling, row by row (kRollingMinPixels in
+// src/kernels/kernel_table.hpp), at every radius whose passes are both direct (up to 2, and up
+// to 5 on planes 512 or more wide). The sweep's planes are smaller, so these have their own test:
+// forward and backward (which takes the indexed path) against the reference, bit for bit.
+TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
+  const Dims planes[] = {{1, 1, 363, 363}, {1, 1, 130, 1031}, {2, 1, 257, 513}};
+  for (const Dims& d : planes) {
+    for (const Kind kind : {Kind::random, Kind::signed_zero, Kind::neg_inf, Kind::small_ints}) {
+      const uint32_t seed =
+          static_cast<uint32_t>(d.height * 7919 + d.width + static_cast<int>(kind));
+      const std::vector<float> a = MakeData(d, kind, seed);
+      const std::vector<float> grad_out = MakeSeed(d, seed + 1);
+      for (int32_t r = 1; r <= 6; ++r) {
+        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " +
+                     KindName(kind) + ", radius " + std::to_string(r));
+        const Reference ref = RefDilate(d, a, r, grad_out);
+        const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
+        ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
+        ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
+      }
+    }
+  }
+}
+
 // ---- Hand-made planes ----------------------------------------------------------------------
 
 std::vector<float> Dilate1(const std::vector<float>& a, int64_t h, int64_t w, int32_t r) {

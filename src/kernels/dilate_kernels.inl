@@ -211,6 +211,41 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
     rows(i, i, min_i64(i + r, h - 1) - max_i64(i - r, 0) + 1);
 }
 
+// Both passes direct, without indices, on a plane too large for the row maxima to stay in cache:
+// rolling. Row maxima go to a ring of 2r + 1 rows, and each output row is taken from the ring as
+// soon as the rows of its window are in, so the row maxima never leave L1 (a plane of them would
+// be written to and read back from beyond L2). Same scans, same order, same bits.
+inline void dilate_plane_rolling(const float* a, int64_t h, int64_t w, int64_t rh, int64_t rv,
+                                 float* out, float* ring, int64_t ring_stride,
+                                 float* pad) noexcept {
+  const int64_t slots = 2 * rv + 1;
+  int64_t made = 0;  // rows of row maxima made so far
+  for (int64_t i = 0; i < h; ++i) {
+    const int64_t lo = max_i64(i - rv, 0), hi = min_i64(i + rv, h - 1);
+    for (; made <= hi; ++made)
+      dilate_rows_direct(a + made * w, 1, w, rh, ring + (made % slots) * ring_stride, nullptr, pad);
+    const float* window[2 * kDirectMaxRadius + 1];  // its rows in ascending order: the tie rule
+    for (int64_t k = lo; k <= hi; ++k)
+      window[k - lo] = ring + (k % slots) * ring_stride;
+    float* out_row = out + i * w;
+    with_taps(hi - lo + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+      for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
+        using O = decltype(ops);
+        constexpr int64_t kLanes = decltype(lanes)::value;
+        typename O::F best[kLanes];
+        for (int64_t u = 0; u < kLanes; ++u)
+          best[u] = O::load(window[0] + j + u * O::width);
+        for (int64_t k = 1; k < decltype(taps)::value; ++k) {
+          for (int64_t u = 0; u < kLanes; ++u)
+            best[u] = O::max(O::load(window[k] + j + u * O::width), best[u]);
+        }
+        for (int64_t u = 0; u < kLanes; ++u)
+          O::store(out_row + j + u * O::width, best[u]);
+      });
+    });
+  }
+}
+
 // Van Herk / Gil-Werman with register chains: out[i] = max t[max(0, i - r) .. min(n - 1, i + r)]
 // for the n rows of a strip (rows `stride` apart in t, `out_stride` in out), vectorised across its
 // columns; with indices, out_index[i] = the first row reaching that maximum. Padded with -inf,
@@ -438,6 +473,11 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   float* t = scratch;
   float* rows = t + h * w + h * kVanHerkRowPad;
   float* van_herk_buffers = rows + 6 * w + 2 * kDirectMaxRadius;
+  if (!want_index && rh >= 1 && rh <= direct_max && rv >= 1 && rv <= direct_max &&
+      h * w >= kRollingMinPixels) {
+    dilate_plane_rolling(a, h, w, rh, rv, out, t, w + kVanHerkRowPad, rows);
+    return;
+  }
   // Row pass.
   if (rh == 0) {
     copy_floats(a, h * w, t);
