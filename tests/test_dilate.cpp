@@ -394,6 +394,32 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
+// The loss's vanish seeds are zero away from prev's edges, and the backward's scatter skips whole
+// vectors of zero seeds (of either sign). Seeds zero but for a few patches, the zeros a mix of +0
+// and -0, at radii on both sides of the gather's limit: the same bits as the reference.
+TEST(DilateBackwardSparse, MostlyZeroSeedsMatchBruteForceBitwise) {
+  const Dims planes[] = {{1, 1, 64, 64}, {2, 1, 37, 53}, {1, 1, 9, 131}};
+  for (const Dims& d : planes) {
+    const uint32_t seed = static_cast<uint32_t>(d.height * 31 + d.width);
+    const std::vector<float> a = MakeData(d, Kind::small_ints, seed);
+    std::vector<float> grad_out = MakeSeed(d, seed + 1);
+    std::mt19937 rng(seed + 2);
+    std::uniform_int_distribution<int> percent(0, 99);
+    for (size_t p = 0; p < grad_out.size(); ++p) {
+      const int64_t j = static_cast<int64_t>(p) % d.width, i = static_cast<int64_t>(p) / d.width;
+      const bool patch = (i % 23 < 3 && j % 29 < 5) || percent(rng) == 0;
+      if (!patch) grad_out[p] = percent(rng) < 50 ? 0.0f : -0.0f;
+    }
+    for (const int32_t r : {1, 4, 6, 7, 8, 12, 40}) {
+      SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", radius " +
+                   std::to_string(r));
+      const Reference ref = RefDilate(d, a, r, grad_out);
+      const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
+      ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
+    }
+  }
+}
+
 // ---- Hand-made planes ----------------------------------------------------------------------
 
 std::vector<float> Dilate1(const std::vector<float>& a, int64_t h, int64_t w, int32_t r) {

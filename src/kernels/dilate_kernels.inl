@@ -597,10 +597,19 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       }
     }
   } else {
+    // The scatter skips vectors of zero seeds (the loss's vanish seeds are nonzero only near
+    // prev's edges): a sum from +0 is never -0, so adding +0 or -0 would leave its bits as they
+    // are.
     fill_floats(0.0f, h * w, tg);
     for (int64_t i = 0; i < h; ++i) {
-      for (int64_t j = 0; j < w; ++j)
-        tg[index_at(argrow, i * w + j) * w + j] += seed[i * w + j];
+      const float* seed_row = seed + i * w;
+      const float* arg_row = argrow + i * w;
+      for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+        using O = decltype(ops);
+        if (!O::any_nonzero(O::load(seed_row + j))) return;
+        for (int64_t l = j; l < j + O::width; ++l)
+          tg[index_at(arg_row, l) * w + l] += seed_row[l];
+      });
     }
   }
 
@@ -650,8 +659,12 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       });
     } else {
       fill_floats(0.0f, w, sums);
-      for (int64_t j = 0; j < w; ++j)
-        sums[index_at(col_row, j)] += tg_row[j];
+      for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+        using O = decltype(ops);
+        if (!O::any_nonzero(O::load(tg_row + j))) return;  // as above
+        for (int64_t l = j; l < j + O::width; ++l)
+          sums[index_at(col_row, l)] += tg_row[l];
+      });
     }
     if (accumulate) {
       for_each_lane(w, [&](auto ops, int64_t c) LOL_INLINE_LAMBDA {

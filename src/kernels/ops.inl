@@ -29,6 +29,7 @@ struct ScalarOps {
   static F add_where_index_equal(F total, F a, F b, F value) noexcept {
     return __builtin_memcmp(&a, &b, sizeof a) == 0 ? total + value : total;
   }
+  static bool any_nonzero(F a) noexcept { return a != 0.0f; }  // NaN is nonzero, -0 is not
   static F to_index_bits(F whole) noexcept {
     const int32_t i = static_cast<int32_t>(whole);
     float f;
@@ -57,6 +58,7 @@ struct VectorOps {
     static_assert(F::size <= 16, "iota() covers up to 16 lanes");
     return F::load_aligned(lanes);
   }
+  static bool any_nonzero(F a) noexcept { return xsimd::any(a != F(0.0f)); }
   static F to_index_bits(F whole) noexcept { return xsimd::bitwise_cast<F>(xsimd::to_int(whole)); }
   // One masked add where the target has mask registers.
   static F add_where_index_equal(F total, F a, F b, F value) noexcept {
