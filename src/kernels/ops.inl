@@ -60,12 +60,12 @@ struct VectorOps {
   }
   static bool any_nonzero(F a) noexcept { return xsimd::any(a != F(0.0f)); }
   static F to_index_bits(F whole) noexcept { return xsimd::bitwise_cast<F>(xsimd::to_int(whole)); }
-  // One masked add where the target has mask registers.
+  // One masked add where the target has mask registers: the select is on floats, so that the
+  // compiler can fold it into the add (merging into total) instead of adding, then blending.
   static F add_where_index_equal(F total, F a, F b, F value) noexcept {
     using I = xsimd::batch<int32_t, Arch>;
-    const auto equal = xsimd::bitwise_cast<I>(a) == xsimd::bitwise_cast<I>(b);
-    return xsimd::bitwise_cast<F>(
-        xsimd::select(equal, xsimd::bitwise_cast<I>(total + value), xsimd::bitwise_cast<I>(total)));
+    const auto equal = xsimd::bool_cast(xsimd::bitwise_cast<I>(a) == xsimd::bitwise_cast<I>(b));
+    return xsimd::select(equal, total + value, total);
   }
   // Lanes added in index order (xsimd 8.1's hadd needs AVX512DQ and fixes no order).
   static float sum(F a) noexcept {
