@@ -21,16 +21,17 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
     const float* dn = x + min_i64(i + 1, h - 1) * w;
     float* s = s_rows[i & 1];
     float* d = d_rows[i & 1];
-    for_each_lane(w, [&](auto ops, int64_t j) {
+    auto column = [&](auto ops, int64_t j, int64_t at) {
       using O = decltype(ops);
       const auto u = O::load(up + j), m = O::load(mid + j), n = O::load(dn + j);
-      O::store(s + 1 + j, central ? m : (u + n) + (m + m));
-      O::store(d + 1 + j, n - u);
-    });
-    s[0] = s[1];
-    s[w + 1] = s[w];
-    d[0] = d[1];
-    d[w + 1] = d[w];
+      O::store(s + at, central ? m : (u + n) + (m + m));
+      O::store(d + at, n - u);
+    };
+    for_each_lane(w, [&](auto ops, int64_t j) { column(ops, j, 1 + j); });
+    // The replicated ends, made again from x rather than loaded back from the row just stored
+    // (a load from inside a vector store still in flight waits for it to reach the cache).
+    column(ScalarOps{}, 0, 0);
+    column(ScalarOps{}, w - 1, w + 1);
   };
   vertical(0);
   for (int64_t i = 0; i < h; ++i) {
