@@ -6,7 +6,10 @@
 // float lanes and the blocks in double, so that large planes keep their precision.
 constexpr int64_t kSumBlock = 1024;
 
-inline LossSums loss_terms_plane(const float* e_pred, const float* e_prev, const float* d_prev,
+// kUnitKappa: kappa is 1 (the default), and x / kappa is x itself, bit for bit: the three
+// divisions per pixel, most of this pass's time, are left out.
+template <bool kUnitKappa>
+inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const float* d_prev,
                                  float* d_pred, const float* mask, int64_t count, float kappa,
                                  float* g) noexcept {
   LossSums sums;
@@ -14,17 +17,24 @@ inline LossSums loss_terms_plane(const float* e_pred, const float* e_prev, const
   auto pixel = [&](auto ops, int64_t p, auto& emerge, auto& vanish) {
     using O = decltype(ops);
     const auto one = O::set(1.0f), k = O::set(kappa);
+    auto over_kappa = [&](auto v) {
+      if constexpr (kUnitKappa) {
+        return v;
+      } else {
+        return v / k;
+      }
+    };
     const auto m = mask ? O::load(mask + p) : one;
-    const auto emerge_weight = m * (one - O::min(O::load(d_prev + p) / k, one));
-    const auto presence_arg = O::load(d_pred + p) / k;
+    const auto emerge_weight = m * (one - O::min(over_kappa(O::load(d_prev + p)), one));
+    const auto presence_arg = over_kappa(O::load(d_pred + p));
     const auto vanish_weight = O::load(e_prev + p) * m;
     emerge = emerge + O::load(e_pred + p) * emerge_weight;
     vanish = vanish + vanish_weight * (one - O::min(presence_arg, one));
     if (g) {
       O::store(g + p, emerge_weight);
       // d/dv (1 - min(1, v/kappa)) = -1/kappa below the cone's saturation, 0 at and above it.
-      O::store(d_pred + p,
-               O::select(presence_arg < one, O::set(0.0f) - vanish_weight / k, O::set(0.0f)));
+      O::store(d_pred + p, O::select(presence_arg < one, O::set(0.0f) - over_kappa(vanish_weight),
+                                     O::set(0.0f)));
     }
   };
   for (int64_t start = 0; start < count; start += kSumBlock) {
@@ -42,4 +52,12 @@ inline LossSums loss_terms_plane(const float* e_pred, const float* e_prev, const
     sums.vanish += static_cast<double>(V::sum(vanish)) + static_cast<double>(vanish_tail);
   }
   return sums;
+}
+
+inline LossSums loss_terms_plane(const float* e_pred, const float* e_prev, const float* d_prev,
+                                 float* d_pred, const float* mask, int64_t count, float kappa,
+                                 float* g) noexcept {
+  if (kappa == 1.0f)
+    return loss_terms_kappa<true>(e_pred, e_prev, d_prev, d_pred, mask, count, kappa, g);
+  return loss_terms_kappa<false>(e_pred, e_prev, d_prev, d_pred, mask, count, kappa, g);
 }
