@@ -19,7 +19,7 @@ import torch.nn.functional as F
 
 import lol
 import lol.torch
-from timing import median_ms
+from timing import interleaved_medians_ms, median_ms
 
 
 def edges_careful(x, t=0.05, full=8.0):
@@ -143,8 +143,8 @@ def main():
             for edges, dilate in ((edges_careful, dilate_careful), (edges_literal, dilate_literal)):
                 got = float(torch_loss(pred0, prev, r, edges, dilate))
                 assert abs(got - expect) <= 1e-5 * abs(expect), (got, expect)
-            t_lol = median_ms(run_lol, args.repeats)
-            t_careful = median_ms(run_torch(edges_careful, dilate_careful), args.repeats)
+            t_lol, t_careful = interleaved_medians_ms(
+                [run_lol, run_torch(edges_careful, dilate_careful)], args.repeats)
             t_literal = median_ms(run_torch(edges_literal, dilate_literal), max(3, args.repeats // 3))
             rows.append((threads, r, t_careful, t_literal, t_lol, stream))
     radius_rows = compare_radius(args.repeats * 5)
@@ -155,8 +155,9 @@ def main():
         print(f"| {threads} | {r} | {careful:.2f} | {literal:.2f} | {mine:.3f} | "
               f"{careful / mine:.1f}x | {literal / mine:.1f}x | {stream:.3f} | "
               f"{mine / stream:.1f}x |")
-    print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs; lol "
-          f"{lol.version()} ({lol.simd_target()}), torch {torch.__version__}")
+    print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs (lol and the "
+          f"careful version interleaved); lol {lol.version()} ({lol.simd_target()}), torch "
+          f"{torch.__version__}")
     print("\n| transition | PyTorch edges + OpenCV distance transform (ms) | lol.light_cone_radius "
           "(ms) | ratio |\n|---|---|---|---|")
     for size, t_cv, t_lol in radius_rows:

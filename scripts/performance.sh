@@ -25,7 +25,7 @@ echo "== lol_bench_opencv"
   --benchmark_out_format=json >/dev/null
 export PYTHONPATH="$PWD/bindings/python" LOL_LIBRARY="$PWD/$build/liblol.so"
 echo "== PyTorch comparison"
-/usr/bin/python3 benchmarks/compare_pytorch.py --repeats 9 --json "$out/pytorch.json" \
+/usr/bin/python3 benchmarks/compare_pytorch.py --repeats 15 --json "$out/pytorch.json" \
   >"$out/pytorch.md"
 echo "== SciPy comparison"
 /usr/bin/python3 benchmarks/compare_scipy.py >"$out/scipy.md"

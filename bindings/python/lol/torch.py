@@ -64,6 +64,10 @@ class _LocalityLoss(torch.autograd.Function):
         if not ctx.has_grad:
             return (None,) * 7
         (grad,) = ctx.saved_tensors
+        # The usual upstream gradient is exactly 1 (L.backward(), or L added to the EDM loss):
+        # grad * 1 is grad bit for bit, so the product (a pass over B x C x H x W) is skipped.
+        if grad_output.numel() == 1 and bool(grad_output == 1):
+            return grad, None, None, None, None, None, None
         return grad * grad_output, None, None, None, None, None, None
 
 

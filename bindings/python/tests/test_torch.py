@@ -143,6 +143,23 @@ def test_incoming_gradient_scales_and_int_radius_and_nhwc():
     assert float(value) == float(lol.torch.locality_loss(pred.detach(), prev, 1))
 
 
+def test_unit_incoming_gradient_is_the_saved_one_and_survives_retain_graph():
+    # With an incoming gradient of exactly 1, backward hands autograd the library's gradient
+    # itself: accumulating into pred.grad must not change what a second backward returns.
+    generator = torch.Generator().manual_seed(4)
+    prev = sprite_frames(generator, 2, 3, 12, 12, 0)
+    pred = sprite_frames(generator, 2, 3, 12, 12, 1).requires_grad_(True)
+    loss = lol.torch.locality_loss(pred, prev, 1)
+    loss.backward(retain_graph=True)
+    once = pred.grad.clone()
+    assert once.abs().max() > 0
+    loss.backward(retain_graph=True)
+    loss.backward()
+    assert torch.equal(pred.grad, once + once + once)
+    (expect,) = torch.autograd.grad(lol.torch.locality_loss(pred, prev, 1), pred)
+    assert torch.equal(expect, once)
+
+
 def test_a_tiny_conv_model_reduces_the_loss():
     torch.manual_seed(0)
     generator = torch.Generator().manual_seed(1)
