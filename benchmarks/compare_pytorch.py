@@ -156,7 +156,7 @@ def main():
               f"{careful / mine:.1f}x | {literal / mine:.1f}x | {stream:.3f} | "
               f"{mine / stream:.1f}x |")
     print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs (lol and the "
-          f"careful version interleaved); lol {lol.version()} ({lol.simd_target()}), torch "
+          f"careful version interleaved, each timed on its second call in a row); lol {lol.version()} ({lol.simd_target()}), torch "
           f"{torch.__version__}")
     print("\n| transition | PyTorch edges + OpenCV distance transform (ms) | lol.light_cone_radius "
           "(ms) | ratio |\n|---|---|---|---|")

@@ -16,16 +16,16 @@ def median_ms(fn, repeats):
 
 
 def interleaved_medians_ms(fns, repeats):
-    """The median wall time of each of fns over `repeats` rounds, in milliseconds, after one
-    warm-up each. Every round calls each function once, the order rotating round to round, so
-    that the machine's drifts (it is shared) fall on all of them alike and their ratios stay fair.
+    """The median wall time of each of fns over `repeats` rounds, in milliseconds. Every round
+    runs each function twice, the order rotating round to round, and times the second run: the
+    machine's drifts (it is shared) fall on all of them alike, and none is timed straight after
+    another has evicted its data from the caches or left its threads spinning on the cores.
     """
-    for fn in fns:
-        fn()
     times = [[] for _ in fns]
     for round_ in range(repeats):
         for k in range(len(fns)):
             index = (k + round_) % len(fns)
+            fns[index]()
             start = time.perf_counter()
             fns[index]()
             times[index].append((time.perf_counter() - start) * 1e3)
