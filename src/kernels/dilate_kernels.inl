@@ -54,6 +54,26 @@ LOL_ALWAYS_INLINE void with_taps(int64_t n, Body&& body) noexcept {
 // Arg-max columns are tracked as floats in the vectorised row pass: exact below 2^24.
 constexpr int64_t kFloatIndexLimit = int64_t{1} << 24;
 
+// out[j] = the maximum of tap(k)[j] over the window's kTaps taps, k ascending, for j in [0, w):
+// O::max(v, best) is v > best ? v : best, so the earliest tap wins ties. Four vectors side by side,
+// so that their chains over the taps overlap. The direct scans of both passes, without indices.
+template <int64_t kTaps, class Tap>
+LOL_ALWAYS_INLINE void window_max(Tap tap, int64_t w, float* out) noexcept {
+  for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
+    using O = decltype(ops);
+    constexpr int64_t kLanes = decltype(lanes)::value;
+    typename O::F best[kLanes];
+    for (int64_t u = 0; u < kLanes; ++u)
+      best[u] = O::load(tap(0) + j + u * O::width);
+    for (int64_t k = 1; k < kTaps; ++k) {
+      for (int64_t u = 0; u < kLanes; ++u)
+        best[u] = O::max(O::load(tap(k) + j + u * O::width), best[u]);
+    }
+    for (int64_t u = 0; u < kLanes; ++u)
+      O::store(out + j + u * O::width, best[u]);
+  });
+}
+
 // Row pass, direct, over the h rows of a: t[i][j] = max a[i][max(0, j-r) .. min(w-1, j+r)],
 // 1 <= r <= kDirectMaxRadius. pad holds w + 2r floats: each row is copied between -inf ends.
 // O::max(v, best) is v > best ? v : best: the earlier column wins ties. The window's length is
@@ -67,20 +87,8 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
     with_taps(span + 1, [&](auto taps) LOL_INLINE_LAMBDA {
       for (int64_t i = 0; i < h; ++i) {
         copy_floats(a + i * w, w, pad + r);
-        float* out = t + i * w;
-        for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
-          using O = decltype(ops);
-          constexpr int64_t kLanes = decltype(lanes)::value;
-          typename O::F best[kLanes];
-          for (int64_t u = 0; u < kLanes; ++u)
-            best[u] = O::load(pad + j + u * O::width);
-          for (int64_t k = 1; k < decltype(taps)::value; ++k) {
-            for (int64_t u = 0; u < kLanes; ++u)
-              best[u] = O::max(O::load(pad + j + u * O::width + k), best[u]);
-          }
-          for (int64_t u = 0; u < kLanes; ++u)
-            O::store(out + j + u * O::width, best[u]);
-        });
+        window_max<decltype(taps)::value>([pad](int64_t k) LOL_INLINE_LAMBDA { return pad + k; }, w,
+                                          t + i * w);
       }
     });
     return;
@@ -162,19 +170,8 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
         const float* first = t + lo * w;
         constexpr int64_t kTaps = decltype(taps)::value;
         if (!want_index) {
-          for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
-            using O = decltype(ops);
-            constexpr int64_t kLanes = decltype(lanes)::value;
-            typename O::F best[kLanes];
-            for (int64_t u = 0; u < kLanes; ++u)
-              best[u] = O::load(first + j + u * O::width);
-            for (int64_t k = 1; k < kTaps; ++k) {
-              for (int64_t u = 0; u < kLanes; ++u)
-                best[u] = O::max(O::load(first + k * w + j + u * O::width), best[u]);
-            }
-            for (int64_t u = 0; u < kLanes; ++u)
-              O::store(out + i * w + j + u * O::width, best[u]);
-          });
+          window_max<kTaps>([first, w](int64_t k) LOL_INLINE_LAMBDA { return first + k * w; }, w,
+                            out + i * w);
           continue;
         }
         for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
@@ -227,21 +224,9 @@ inline void dilate_plane_rolling(const float* a, int64_t h, int64_t w, int64_t r
     const float* window[2 * kDirectMaxRadius + 1];  // its rows in ascending order: the tie rule
     for (int64_t k = lo; k <= hi; ++k)
       window[k - lo] = ring + (k % slots) * ring_stride;
-    float* out_row = out + i * w;
     with_taps(hi - lo + 1, [&](auto taps) LOL_INLINE_LAMBDA {
-      for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
-        using O = decltype(ops);
-        constexpr int64_t kLanes = decltype(lanes)::value;
-        typename O::F best[kLanes];
-        for (int64_t u = 0; u < kLanes; ++u)
-          best[u] = O::load(window[0] + j + u * O::width);
-        for (int64_t k = 1; k < decltype(taps)::value; ++k) {
-          for (int64_t u = 0; u < kLanes; ++u)
-            best[u] = O::max(O::load(window[k] + j + u * O::width), best[u]);
-        }
-        for (int64_t u = 0; u < kLanes; ++u)
-          O::store(out_row + j + u * O::width, best[u]);
-      });
+      window_max<decltype(taps)::value>([&](int64_t k) LOL_INLINE_LAMBDA { return window[k]; }, w,
+                                        out + i * w);
     });
   }
 }
