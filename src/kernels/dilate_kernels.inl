@@ -520,6 +520,19 @@ constexpr bool kGatherAtAll = V::width > 1;
 // that could have picked it. Beyond (and on the scalar target), it scatters one pixel at a time
 // in the same order.
 
+// target(l) += values[l] for l ascending in [0, n), skipping vectors of zeros (the loss's vanish
+// seeds are nonzero only near prev's edges): a sum from +0 is never -0, so adding +0 or -0 would
+// leave its bits as they are.
+template <class Target>
+LOL_ALWAYS_INLINE void scatter_nonzero(const float* values, int64_t n, Target target) noexcept {
+  for_each_lane(n, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+    using O = decltype(ops);
+    if (!O::any_nonzero(O::load(values + j))) return;
+    for (int64_t l = j; l < j + O::width; ++l)
+      target(l) += values[l];
+  });
+}
+
 inline void dilate_backward_plane(const float* argcol, const float* argrow, const float* seed,
                                   int64_t h, int64_t w, int64_t radius, float* grad,
                                   bool accumulate, float* scratch) noexcept {
@@ -582,18 +595,11 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       }
     }
   } else {
-    // The scatter skips vectors of zero seeds (the loss's vanish seeds are nonzero only near
-    // prev's edges): a sum from +0 is never -0, so adding +0 or -0 would leave its bits as they
-    // are.
     fill_floats(0.0f, h * w, tg);
     for (int64_t i = 0; i < h; ++i) {
-      const float* seed_row = seed + i * w;
       const float* arg_row = argrow + i * w;
-      for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
-        using O = decltype(ops);
-        if (!O::any_nonzero(O::load(seed_row + j))) return;
-        for (int64_t l = j; l < j + O::width; ++l)
-          tg[index_at(arg_row, l) * w + l] += seed_row[l];
+      scatter_nonzero(seed + i * w, w, [tg, arg_row, w](int64_t l) -> float& {
+        return tg[index_at(arg_row, l) * w + l];
       });
     }
   }
@@ -644,12 +650,8 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       });
     } else {
       fill_floats(0.0f, w, sums);
-      for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
-        using O = decltype(ops);
-        if (!O::any_nonzero(O::load(tg_row + j))) return;  // as above
-        for (int64_t l = j; l < j + O::width; ++l)
-          sums[index_at(col_row, l)] += tg_row[l];
-      });
+      scatter_nonzero(tg_row, w,
+                      [sums, col_row](int64_t l) -> float& { return sums[index_at(col_row, l)]; });
     }
     if (accumulate) {
       for_each_lane(w, [&](auto ops, int64_t c) LOL_INLINE_LAMBDA {
