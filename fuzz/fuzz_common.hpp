@@ -226,8 +226,6 @@ inline bool all_finite(const float* x, int64_t n) {
   return true;
 }
 
-// A status is fine unless it is LOL_ERR_INTERNAL or unknown; a failure's message must start
-// with the function's name.
 // The bytes lol_mask_estimator_save writes for e, which must succeed and fill what it asked for.
 inline std::vector<uint8_t> save(const lol_mask_estimator* e) {
   size_t size = 0;
@@ -239,6 +237,8 @@ inline std::vector<uint8_t> save(const lol_mask_estimator* e) {
   return bytes;
 }
 
+// A status is fine unless it is LOL_ERR_INTERNAL or unknown; a failure's message must start
+// with the function's name.
 inline void check_status(int status, const char* api) {
   require(status >= LOL_OK && status < LOL_ERR_INTERNAL, "unexpected status",
           std::string(api) + " returned " + std::to_string(status));

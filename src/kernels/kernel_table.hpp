@@ -32,8 +32,9 @@ inline constexpr int64_t kDirectMaxRadiusValues = 2;      // planes under 512 wi
 inline constexpr int64_t kDirectMaxRadiusValuesWide = 5;  // planes 512 wide or more
 // Planes of at least this many pixels (512 KB of row maxima, half of this machine's L2) dilate
 // rolling, row by row, when both passes are direct and no indices are wanted: their row maxima
-// would not stay in cache. Smaller planes keep the two whole passes (measured: rolling's per-row
-// dispatch makes a 64 x 64 plane 1.2-1.3x slower; 256 x 256 neutral; 1024 x 1024 1.2x faster).
+// would not stay in cache. Smaller planes keep the two whole passes (measured, runs in random
+// order, min of 10: rolling's per-row dispatch makes a 64 x 64 plane 1.5x slower, 256 x 256 0.98x
+// at r = 1 and 1.16x at r = 2; 1024 x 1024 takes 0.74x at r = 1 and 0.80x at r = 2).
 inline constexpr int64_t kRollingMinPixels = int64_t{1} << 17;
 inline int64_t direct_max_radius(int64_t width, bool with_index) {
   if (with_index) return kDirectMaxRadiusIndexed;
