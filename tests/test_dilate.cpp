@@ -394,28 +394,60 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
-// The loss's vanish seeds are zero away from prev's edges, and the backward's scatter skips whole
-// vectors of zero seeds (of either sign). Seeds zero but for a few patches, the zeros a mix of +0
-// and -0, at radii on both sides of the gather's limit: the same bits as the reference.
+// The loss's vanish seeds are zero away from prev's edges. Up to r = 6 the backward gathers,
+// unless fewer than (2r + 1) / 90 of the seeds are nonzero; then, and at every r beyond, it lists
+// the nonzero seeds and scatters them (seeds_sparse() in src/kernels/dilate_kernels.inl). Seeds
+// zero but for patches, at about 3% (over the limit at r = 1, under it from r = 2) and 0.5%
+// (under it at every r), the zeros a mix of +0 and -0, and the same seeds dense: the same bits
+// as the reference on both paths.
 TEST(DilateBackwardSparse, MostlyZeroSeedsMatchBruteForceBitwise) {
   const Dims planes[] = {{1, 1, 64, 64}, {2, 1, 37, 53}, {1, 1, 9, 131}};
   for (const Dims& d : planes) {
     const uint32_t seed = static_cast<uint32_t>(d.height * 31 + d.width);
     const std::vector<float> a = MakeData(d, Kind::small_ints, seed);
-    std::vector<float> grad_out = MakeSeed(d, seed + 1);
-    std::mt19937 rng(seed + 2);
-    std::uniform_int_distribution<int> percent(0, 99);
-    for (size_t p = 0; p < grad_out.size(); ++p) {
-      const int64_t j = static_cast<int64_t>(p) % d.width, i = static_cast<int64_t>(p) / d.width;
-      const bool patch = (i % 23 < 3 && j % 29 < 5) || percent(rng) == 0;
-      if (!patch) grad_out[p] = percent(rng) < 50 ? 0.0f : -0.0f;
+    for (const int density : {100, 3, 0}) {  // percent, roughly
+      std::vector<float> grad_out = MakeSeed(d, seed + 1);
+      std::mt19937 rng(seed + 2);
+      std::uniform_int_distribution<int> per_mille(0, 999);
+      for (size_t p = 0; p < grad_out.size() && density < 100; ++p) {
+        const int64_t j = static_cast<int64_t>(p) % d.width, i = static_cast<int64_t>(p) / d.width;
+        const bool patch =
+            density == 3 ? (i % 23 < 3 && j % 29 < 5) || per_mille(rng) < 10 : per_mille(rng) < 5;
+        if (!patch) grad_out[p] = per_mille(rng) < 500 ? 0.0f : -0.0f;
+      }
+      for (const int32_t r : {1, 2, 4, 6, 7, 8, 12, 40}) {
+        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", density " +
+                     std::to_string(density) + "%, radius " + std::to_string(r));
+        const Reference ref = RefDilate(d, a, r, grad_out);
+        const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
+        ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
+      }
     }
-    for (const int32_t r : {1, 4, 6, 7, 8, 12, 40}) {
-      SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", radius " +
-                   std::to_string(r));
+  }
+}
+
+// A NaN seed is nonzero: it reaches its arg-max whether the backward gathers or lists the nonzero
+// seeds (on AVX2 and AVX-512, xsimd's "not equal to zero" is false for NaN: the nonzero lanes are
+// found from "equal to zero" instead). NaN seeds alone among zeros, dense and sparse, at radii of
+// both paths.
+TEST(DilateBackwardSparse, NaNSeedsAmongZerosReachTheGradient) {
+  const Dims d{1, 1, 40, 48};
+  const std::vector<float> a = MakeData(d, Kind::small_ints, 5);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const int64_t every : {1, 97}) {  // every seed NaN, or one in 97
+    std::vector<float> grad_out(static_cast<size_t>(Count(d)), 0.0f);
+    for (size_t p = 0; p < grad_out.size(); p += static_cast<size_t>(every))
+      grad_out[p] = nan;
+    for (const int32_t r : {1, 4, 8}) {
+      SCOPED_TRACE("a NaN every " + std::to_string(every) + ", radius " + std::to_string(r));
       const Reference ref = RefDilate(d, a, r, grad_out);
       const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
-      ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
+      int64_t nans = 0;
+      for (const float g : ref.grad_a)
+        nans += std::isnan(g) ? 1 : 0;
+      ASSERT_GT(nans, 0);
+      for (size_t p = 0; p < ref.grad_a.size(); ++p)
+        ASSERT_EQ(std::isnan(ref.grad_a[p]), std::isnan(got.grad_a[p])) << "pixel " << p;
     }
   }
 }

@@ -520,17 +520,42 @@ constexpr bool kGatherAtAll = V::width > 1;
 // that could have picked it. Beyond (and on the scalar target), it scatters one pixel at a time
 // in the same order.
 
-// target(l) += values[l] for l ascending in [0, n), skipping vectors of zeros (the loss's vanish
-// seeds are nonzero only near prev's edges): a sum from +0 is never -0, so adding +0 or -0 would
-// leave its bits as they are.
+// target(l) += values[l] for l ascending in [0, n), skipping the zeros (the loss's vanish seeds
+// are nonzero only near prev's edges): a sum from +0 is never -0, so adding +0 or -0 would leave
+// its bits as they are. A vector at a time, its nonzero lanes found from a compare's bit mask.
+// (Listing the nonzero lanes first, without a branch, costs the loss 7% at r = 4: its seeds lie
+// along edges, so the branches here repeat from row to row, and the CPU predicts them.)
 template <class Target>
 LOL_ALWAYS_INLINE void scatter_nonzero(const float* values, int64_t n, Target target) noexcept {
   for_each_lane(n, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
     using O = decltype(ops);
-    if (!O::any_nonzero(O::load(values + j))) return;
-    for (int64_t l = j; l < j + O::width; ++l)
+    uint32_t lanes = O::nonzero_lanes(O::load(values + j));
+    if (lanes == (1u << O::width) - 1) {  // dense seeds: no bit scan
+      for (int64_t l = j; l < j + O::width; ++l)
+        target(l) += values[l];
+      return;
+    }
+    for (; lanes != 0; lanes &= lanes - 1) {
+      const int64_t l = j + __builtin_ctz(lanes);
       target(l) += values[l];
+    }
   });
+}
+
+// Whether the seeds are sparse enough for the scatter to beat the gather's 2r + 1 taps per pixel:
+// fewer than (2r + 1) / kScatterTapsPerSeed nonzero. Measured on AVX-512 with seeds at random
+// pixels, the scatter's worst case (the loss's vanish seeds, along prev's edges, scatter faster).
+constexpr int64_t kScatterTapsPerSeed = 45;
+inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius) noexcept {
+  const int64_t allowed = (2 * radius + 1) * h * w / kScatterTapsPerSeed;
+  int64_t count = 0;
+  for (int64_t i = 0; i < h && count < allowed; ++i) {
+    for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+      using O = decltype(ops);
+      count += __builtin_popcount(O::nonzero_lanes(O::load(seed + i * w + j)));
+    });
+  }
+  return count < allowed;
 }
 
 inline void dilate_backward_plane(const float* argcol, const float* argrow, const float* seed,
@@ -545,13 +570,18 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   float* value_pads[2] = {tg + h * w + 2 * (w + kPad), tg + h * w + 3 * (w + kPad)};  // tg's, 0
   float* sums = tg + h * w + 4 * (w + kPad);  // w: one row of routed sums
 
+  const bool gather = kGatherAtAll && max_i64(rh, rv) <= kGatherMaxRadius &&
+                      !seeds_sparse(seed, h, w, max_i64(rh, rv));
+  const bool gather_vertical = gather && rv > 0;
+  const bool gather_horizontal = gather && rh > 0 && w <= kFloatIndexLimit;
+
   // Column pass's adjoint: seed -> tg.
   if (rv == 0) {
     for_each_lane(h * w, [&](auto ops, int64_t p) {
       using O = decltype(ops);
       O::store(tg + p, O::set(0.0f) + O::load(seed + p));  // from +0, like every other sum
     });
-  } else if (kGatherAtAll && rv <= kGatherMaxRadius) {
+  } else if (gather_vertical) {
     // kBlock output rows at a time share the rows they gather from: each row of argrow and seed
     // is loaded once per block, not once per output row. A row outside an output's window never
     // names it, so every output may look at every row of the block's span (adding +0).
@@ -605,9 +635,8 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   }
 
   // Row pass's adjoint: tg -> grad, one row at a time.
-  const bool gather = kGatherAtAll && rh <= kGatherMaxRadius && w <= kFloatIndexLimit;
   auto fill_pads = [&](int64_t k) {
-    if (!gather || rh == 0 || k >= h) return;
+    if (!gather_horizontal || k >= h) return;
     float* index_pad = index_pads[k & 1];
     float* value_pad = value_pads[k & 1];
     for (int64_t d = 0; d < rh; ++d) {
@@ -624,7 +653,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
     float* out = grad + k * w;
     if (rh == 0) {
       copy_floats(tg_row, w, sums);
-    } else if (gather) {
+    } else if (gather_horizontal) {
       fill_pads(k + 1);
       const float* index_pad = index_pads[k & 1];
       const float* value_pad = value_pads[k & 1];

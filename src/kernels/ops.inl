@@ -29,7 +29,8 @@ struct ScalarOps {
   static F add_where_index_equal(F total, F a, F b, F value) noexcept {
     return __builtin_memcmp(&a, &b, sizeof a) == 0 ? total + value : total;
   }
-  static bool any_nonzero(F a) noexcept { return a != 0.0f; }  // NaN is nonzero, -0 is not
+  // Bit l set when lane l is nonzero: NaN is nonzero, -0 is not.
+  static uint32_t nonzero_lanes(F a) noexcept { return a == 0.0f ? 0u : 1u; }
   static F to_index_bits(F whole) noexcept {
     const int32_t i = static_cast<int32_t>(whole);
     float f;
@@ -58,7 +59,20 @@ struct VectorOps {
     static_assert(F::size <= 16, "iota() covers up to 16 lanes");
     return F::load_aligned(lanes);
   }
-  static bool any_nonzero(F a) noexcept { return xsimd::any(a != F(0.0f)); }
+  // Bit l set when lane l is nonzero: NaN is nonzero, -0 is not (the complement of == 0, since
+  // xsimd's != is an ordered compare on AVX2 and AVX-512: false for NaN).
+  static uint32_t nonzero_lanes(F a) noexcept {
+    static_assert(F::size == 4 || F::size == 8 || F::size == 16, "SSE2, AVX2 or AVX-512");
+    const typename M::register_type zero = a == F(0.0f);
+    constexpr uint32_t all = (1u << F::size) - 1;
+    if constexpr (F::size == 4) {
+      return ~static_cast<uint32_t>(_mm_movemask_ps(zero)) & all;
+    } else if constexpr (F::size == 8) {
+      return ~static_cast<uint32_t>(_mm256_movemask_ps(zero)) & all;
+    } else {
+      return ~static_cast<uint32_t>(zero) & all;  // an AVX-512 mask register
+    }
+  }
   static F to_index_bits(F whole) noexcept { return xsimd::bitwise_cast<F>(xsimd::to_int(whole)); }
   // One masked add where the target has mask registers: the select is on floats, so that the
   // compiler can fold it into the add (merging into total) instead of adding, then blending.
