@@ -79,8 +79,8 @@ void edges_backward(const char* api, const Options& options, const Shape& shape,
   const int64_t items = shape.batch * shape.channels;
   const bool copies = !planes.contiguous();
   const int workers = worker_count(options.num_threads, items);
-  const int64_t scratch = kernels::edges_backward_scratch(h, w) > kernels::edges_scratch(w)
-                              ? kernels::edges_backward_scratch(h, w)
+  const int64_t scratch = kernels::edges_backward_scratch(w) > kernels::edges_scratch(w)
+                              ? kernels::edges_backward_scratch(w)
                               : kernels::edges_scratch(w);
   // e, gxq, gyq, and in NHWC the three copied planes.
   const Workspace ws(api, workers, {3 * n, copies ? 3 * n : 0, scratch});

@@ -110,8 +110,8 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
     max_radius = in.radius[b] > max_radius ? in.radius[b] : max_radius;
   int64_t scratch = kernels::dilate_scratch(h, w, max_radius);
   if (kernels::edges_scratch(w) > scratch) scratch = kernels::edges_scratch(w);
-  if (grad && kernels::edges_backward_scratch(h, w) > scratch) {
-    scratch = kernels::edges_backward_scratch(h, w);
+  if (grad && kernels::edges_backward_scratch(w) > scratch) {
+    scratch = kernels::edges_backward_scratch(w);
   }
   if (grad && kernels::dilate_backward_scratch(h, w) > scratch) {
     scratch = kernels::dilate_backward_scratch(h, w);

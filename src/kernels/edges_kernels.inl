@@ -65,18 +65,21 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
 }
 
 // grad = scale * (dE/dx)^T g. Pass 1 takes each row through the adjoint of the horizontal
-// operators (into as_: dL/ds, bd: dL/dd); pass 2 through the adjoint of the vertical ones.
-// The adjoint of replicate padding folds what lands on a padded index back onto the border.
+// operators (as_: dL/ds, bd: dL/dd); pass 2 through the adjoint of the vertical ones. Pass 2's row
+// i needs pass 1's rows i - 1 to i + 1, so pass 1 runs a row ahead into rings of three rows, which
+// stay in L1 whatever the plane's size. The adjoint of replicate padding folds what lands on a
+// padded index back onto the border.
 inline void edges_backward_plane(const EdgeParams& p, const float* g, const float* gxq,
                                  const float* gyq, int64_t h, int64_t w, float scale, float* grad,
                                  float* scratch) noexcept {
-  float* as_ = scratch;     // h * w: dL/ds
-  float* bd = as_ + h * w;  // h * w: dL/dd
+  float* as_rows[3] = {scratch, scratch + w, scratch + 2 * w};  // dL/ds of rows i = 0, 1, 2 mod 3
+  float* bd_rows[3] = {scratch + 3 * w, scratch + 4 * w, scratch + 5 * w};  // dL/dd
+  float* padded = scratch + 6 * w;
   // a[1 + j] = g * gxq and b[1 + j] = g * gyq, zero at both ends; two of each, made a row ahead
-  // (as in edges_plane: the pass below reads them one float off from where they were stored).
-  float* a_rows[2] = {bd + h * w, bd + h * w + 2 * (w + 2)};
-  float* b_rows[2] = {bd + h * w + (w + 2), bd + h * w + 3 * (w + 2)};
-  float* zero = bd + h * w + 4 * (w + 2);  // w + 2 zeros: the rows outside the plane
+  // (as in edges_plane: pass 1 reads them one float off from where they were stored).
+  float* a_rows[2] = {padded, padded + 2 * (w + 2)};
+  float* b_rows[2] = {padded + (w + 2), padded + 3 * (w + 2)};
+  float* zero = padded + 4 * (w + 2);  // w + 2 zeros: the rows outside the plane
   for (int64_t j = 0; j < w + 2; ++j)
     zero[j] = 0.0f;
   for (int64_t k = 0; k < 2; ++k)
@@ -95,14 +98,13 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
       O::store(b + 1 + j, gv * O::load(gyq_row + j));
     });
   };
-
-  products(0);
-  for (int64_t i = 0; i < h; ++i) {
+  // Pass 1 on row i (its products made), then the products of row i + 1.
+  auto horizontal = [&](int64_t i) {
     if (i + 1 < h) products(i + 1);
     const float* a = a_rows[i & 1];
     const float* b = b_rows[i & 1];
-    float* as_row = as_ + i * w;
-    float* bd_row = bd + i * w;
+    float* as_row = as_rows[i % 3];
+    float* bd_row = bd_rows[i % 3];
     // gx[j] = s[j+1] - s[j-1]  =>  dL/ds[k] = a[k-1] - a[k+1];  gy[j] = d[j-1] + 2d[j] + d[j+1].
     for_each_lane(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
@@ -123,19 +125,22 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
       bd_row[0] = bd_row[0] + b_first;
       bd_row[w - 1] = bd_row[w - 1] + b_last;
     }
-  }
+  };
 
   // s[i] = x[i-1] + 2x[i] + x[i+1] (central: x[i]), d[i] = x[i+1] - x[i-1]  =>
   // dL/dx[k] = dL/ds[k-1] + 2 dL/ds[k] + dL/ds[k+1] + dL/dd[k-1] - dL/dd[k+1], then the padded
   // rows -1 and h fold onto rows 0 and h - 1: row -1 carries dL/ds[0] - dL/dd[0] (central:
   // -dL/dd[0]), row h carries dL/ds[h-1] + dL/dd[h-1] (central: dL/dd[h-1]).
+  products(0);
+  horizontal(0);
   for (int64_t i = 0; i < h; ++i) {
-    const float* as_up = i > 0 ? as_ + (i - 1) * w : zero;
-    const float* as_mid = as_ + i * w;
-    const float* as_dn = i + 1 < h ? as_ + (i + 1) * w : zero;
-    const float* bd_up = i > 0 ? bd + (i - 1) * w : zero;
-    const float* bd_mid = bd + i * w;
-    const float* bd_dn = i + 1 < h ? bd + (i + 1) * w : zero;
+    if (i + 1 < h) horizontal(i + 1);
+    const float* as_up = i > 0 ? as_rows[(i + 2) % 3] : zero;
+    const float* as_mid = as_rows[i % 3];
+    const float* as_dn = i + 1 < h ? as_rows[(i + 1) % 3] : zero;
+    const float* bd_up = i > 0 ? bd_rows[(i + 2) % 3] : zero;
+    const float* bd_mid = bd_rows[i % 3];
+    const float* bd_dn = i + 1 < h ? bd_rows[(i + 1) % 3] : zero;
     const bool first = i == 0, last = i + 1 == h;
     float* out = grad + i * w;
     for_each_lane(w, [&](auto ops, int64_t j) {
