@@ -372,7 +372,7 @@ INSTANTIATE_TEST_SUITE_P(Dilate, DilateSweep, ::testing::ValuesIn(SweepCases()),
 
 // Planes of 2^17 pixels or more dilate without indices rolling, row by row (kRollingMinPixels in
 // src/kernels/kernel_table.hpp), at every radius whose passes are both direct (up to 2, and up
-// to 5 on planes 512 or more wide). The sweep's planes are smaller, so these have their own test:
+// to 4 on planes 512 or more wide). The sweep's planes are smaller, so these have their own test:
 // forward and backward (which takes the indexed path) against the reference, bit for bit.
 TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   const Dims planes[] = {{1, 1, 363, 363}, {1, 1, 130, 1031}, {2, 1, 257, 513}};

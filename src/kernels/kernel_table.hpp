@@ -23,13 +23,14 @@ struct EdgeParams {
 // compares whatever r, plus transposes for the row pass. The direct scan runs up to
 // direct_max_radius(), the crossover measured on AVX-512 (docs/performance.md): without indices,
 // van Herk wins from r = 3 on planes up to 256 wide, while on wide planes (1024), which stream
-// from beyond L2, the direct scan's sequential rows keep it ahead up to r = 5; with indices, from
+// from beyond L2, the direct scan's sequential rows keep it ahead up to r = 4 (at r = 5 van Herk
+// takes 0.75x of its time at 1024 x 1024, 0.91x at 512 x 512); with indices, from
 // r = kDirectMaxRadiusIndexed + 1. kDirectMaxRadius bounds every direct scan (and the unrolled
 // window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
 inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
 inline constexpr int64_t kDirectMaxRadiusValues = 2;      // planes under 512 wide
-inline constexpr int64_t kDirectMaxRadiusValuesWide = 5;  // planes 512 wide or more
+inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;  // planes 512 wide or more
 // Planes of at least this many pixels (512 KB of row maxima, half of this machine's L2) dilate
 // rolling, row by row, when both passes are direct and no indices are wanted: their row maxima
 // would not stay in cache. Smaller planes keep the two whole passes (measured, runs in random
