@@ -517,8 +517,8 @@ constexpr bool kGatherAtAll = V::width > 1;
 //   tg[k][j]   = sum over i ascending with argrow[i][j] = k of seed[i][j]
 //   grad[k][c] = sum over j ascending with argcol[k][j] = c of tg[k][j]
 // For r <= kGatherMaxRadius each pass gathers, vectorised: output k looks at the 2r + 1 inputs
-// that could have picked it. Beyond (and on the scalar target), it scatters one pixel at a time
-// in the same order.
+// that could have picked it. Beyond, on the scalar target, and for sparse seeds (seeds_sparse()),
+// it scatters the nonzero seeds one at a time in the same order.
 
 // target(l) += values[l] for l ascending in [0, n), skipping the zeros (the loss's vanish seeds
 // are nonzero only near prev's edges): a sum from +0 is never -0, so adding +0 or -0 would leave
