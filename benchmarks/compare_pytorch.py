@@ -12,6 +12,7 @@ Both are checked against lol's value first.
 """
 
 import argparse
+import os
 
 import numpy as np
 import torch
@@ -156,8 +157,9 @@ def main():
               f"{careful / mine:.1f}x | {literal / mine:.1f}x | {stream:.3f} | "
               f"{mine / stream:.1f}x |")
     print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs (lol and the "
-          f"careful version interleaved, each timed on its second call in a row); lol {lol.version()} ({lol.simd_target()}), torch "
-          f"{torch.__version__}")
+          f"careful version interleaved, each timed on its second call in a row); lol {lol.version()} "
+          f"({lol.simd_target()}), torch {torch.__version__}, OMP_WAIT_POLICY="
+          f"{os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
     print("\n| transition | PyTorch edges + OpenCV distance transform (ms) | lol.light_cone_radius "
           "(ms) | ratio |\n|---|---|---|---|")
     for size, t_cv, t_lol in radius_rows:

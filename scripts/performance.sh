@@ -28,7 +28,11 @@ echo "== lol_bench_opencv"
   --benchmark_out_format=json >/dev/null
 export PYTHONPATH="$PWD/bindings/python" LOL_LIBRARY="$PWD/$build/liblol.so"
 echo "== PyTorch comparison"
-/usr/bin/python3 benchmarks/compare_pytorch.py --repeats 15 --json "$out/pytorch.json" \
+# PyTorch's OpenMP threads would otherwise spin after its operations on the cores lol's threads
+# need (docs/loss.md, "Determinism and SIMD"): what a user running both on several threads
+# should set.
+OMP_WAIT_POLICY=PASSIVE /usr/bin/python3 benchmarks/compare_pytorch.py --repeats 15 \
+  --json "$out/pytorch.json" \
   >"$out/pytorch.md"
 echo "== SciPy comparison"
 /usr/bin/python3 benchmarks/compare_scipy.py >"$out/scipy.md"

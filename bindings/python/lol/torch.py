@@ -10,6 +10,10 @@ non-contiguous ones are made contiguous. ``radius`` is an int or a per-sample in
 an (H, W) tensor in [0, 1]. Options are DESIGN.md's names (``lam`` for lambda). The library
 computes the value and the gradient in one call; backward returns that gradient times the
 incoming one.
+
+With PyTorch on several threads, start Python with OMP_WAIT_POLICY=PASSIVE: PyTorch's OpenMP
+threads otherwise spin after each of its operations on the cores lol's threads need
+(docs/loss.md).
 """
 
 import numpy as np
