@@ -543,8 +543,10 @@ LOL_ALWAYS_INLINE void scatter_nonzero(const float* values, int64_t n, Target ta
 }
 
 // Whether the seeds are sparse enough for the scatter to beat the gather's 2r + 1 taps per pixel:
-// fewer than (2r + 1) / kScatterTapsPerSeed nonzero. Measured on AVX-512 with seeds at random
-// pixels, the scatter's worst case (the loss's vanish seeds, along prev's edges, scatter faster).
+// fewer than (2r + 1) / kScatterTapsPerSeed nonzero. The limit lies between the crossovers
+// measured on AVX-512: about (2r + 1) / 90 for seeds at random pixels (the scatter's worst case:
+// its branches on each vector's lanes are unpredictable), and above 8 % at every r for the loss's
+// vanish seeds, which lie along prev's edges (benchmarks/performance_notes.md).
 constexpr int64_t kScatterTapsPerSeed = 45;
 inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius) noexcept {
   const int64_t allowed = (2 * radius + 1) * h * w / kScatterTapsPerSeed;
