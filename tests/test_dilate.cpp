@@ -395,29 +395,42 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
 }
 
 // The loss's vanish seeds are zero away from prev's edges. Up to r = 6 the backward gathers,
-// unless fewer than (2r + 1) / 90 of the seeds are nonzero; then, and at every r beyond, it lists
-// the nonzero seeds and scatters them (seeds_sparse() in src/kernels/dilate_kernels.inl). Seeds
-// zero but for patches, at about 3% (over the limit at r = 1, under it from r = 2) and 0.5%
-// (under it at every r), the zeros a mix of +0 and -0, and the same seeds dense: the same bits
-// as the reference on both paths.
+// unless fewer than (2r + 1) / 45 of the seeds are nonzero; then, and at every r beyond, it
+// scatters the nonzero seeds (seeds_sparse() in src/kernels/dilate_kernels.inl). Seeds dense;
+// nonzero at random at about 8 % (over the limit at r = 1, 6.7 %, under it from r = 2, 11 %)
+// and at 0.5 % (under it at every r); nonzero in patches only (clustered, like the loss's, under
+// it at every r); the zeros a mix of +0 and -0: the same bits as the reference on both paths.
 TEST(DilateBackwardSparse, MostlyZeroSeedsMatchBruteForceBitwise) {
+  enum class Seeds { dense, random_8, patches, random_half };
   const Dims planes[] = {{1, 1, 64, 64}, {2, 1, 37, 53}, {1, 1, 9, 131}};
   for (const Dims& d : planes) {
     const uint32_t seed = static_cast<uint32_t>(d.height * 31 + d.width);
     const std::vector<float> a = MakeData(d, Kind::small_ints, seed);
-    for (const int density : {100, 3, 0}) {  // percent, roughly
-      std::vector<float> grad_out = MakeSeed(d, seed + 1);
+    for (const Seeds kind : {Seeds::dense, Seeds::random_8, Seeds::patches, Seeds::random_half}) {
+      std::vector<float> grad_out = MakeSeed(d, seed + 1);  // 10 % zeros
       std::mt19937 rng(seed + 2);
       std::uniform_int_distribution<int> per_mille(0, 999);
-      for (size_t p = 0; p < grad_out.size() && density < 100; ++p) {
+      for (size_t p = 0; p < grad_out.size() && kind != Seeds::dense; ++p) {
         const int64_t j = static_cast<int64_t>(p) % d.width, i = static_cast<int64_t>(p) / d.width;
-        const bool patch =
-            density == 3 ? (i % 23 < 3 && j % 29 < 5) || per_mille(rng) < 10 : per_mille(rng) < 5;
-        if (!patch) grad_out[p] = per_mille(rng) < 500 ? 0.0f : -0.0f;
+        const bool keep = kind == Seeds::random_8  ? per_mille(rng) < 90
+                          : kind == Seeds::patches ? i % 23 < 3 && j % 29 < 5
+                                                   : per_mille(rng) < 5;
+        if (!keep) grad_out[p] = per_mille(rng) < 500 ? 0.0f : -0.0f;
+      }
+      int64_t nonzero = 0;
+      for (const float g : grad_out)
+        nonzero += g != 0.0f ? 1 : 0;
+      const double fraction = static_cast<double>(nonzero) / static_cast<double>(Count(d));
+      if (kind == Seeds::random_8) {  // the premise: between the limits at r = 1 and r = 2
+        ASSERT_GT(fraction, 3.0 / 45) << d.height << " x " << d.width;
+        ASSERT_LT(fraction, 5.0 / 45) << d.height << " x " << d.width;
+      }
+      if (kind == Seeds::patches) {
+        ASSERT_LT(fraction, 3.0 / 45) << d.height << " x " << d.width;
       }
       for (const int32_t r : {1, 2, 4, 6, 7, 8, 12, 40}) {
-        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", density " +
-                     std::to_string(density) + "%, radius " + std::to_string(r));
+        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " +
+                     std::to_string(fraction) + " nonzero, radius " + std::to_string(r));
         const Reference ref = RefDilate(d, a, r, grad_out);
         const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
         ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
