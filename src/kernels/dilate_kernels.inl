@@ -572,8 +572,9 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   float* value_pads[2] = {tg + h * w + 2 * (w + kPad), tg + h * w + 3 * (w + kPad)};  // tg's, 0
   float* sums = tg + h * w + 4 * (w + kPad);  // w: one row of routed sums
 
-  const bool gather = kGatherAtAll && max_i64(rh, rv) <= kGatherMaxRadius &&
-                      !seeds_sparse(seed, h, w, max_i64(rh, rv));
+  const int64_t r = max_i64(rh, rv);  // r = 0 copies: no gather, nothing to count
+  const bool gather =
+      kGatherAtAll && r > 0 && r <= kGatherMaxRadius && !seeds_sparse(seed, h, w, r);
   const bool gather_vertical = gather && rv > 0;
   const bool gather_horizontal = gather && rh > 0 && w <= kFloatIndexLimit;
 
