@@ -50,7 +50,8 @@ inline constexpr int64_t kVanHerkRowStrip = 16;
 // Floats of padding per row of the row maxima when both passes are van Herk.
 inline constexpr int64_t kVanHerkRowPad = 16;
 // The dilation's backward gathers the 2r + 1 candidates of each pixel up to this radius and
-// scatters beyond (the same sums in the same order): measured, the scatter wins from r = 8.
+// scatters beyond (the same sums in the same order): measured on dense seeds, the scatter wins
+// from r = 8. Sparse seeds scatter at every radius (seeds_sparse() in dilate_kernels.inl).
 inline constexpr int64_t kGatherMaxRadius = 6;
 
 // Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
