@@ -34,9 +34,32 @@ int main(int argc, char** argv) {
   lol::LossOutputs out;
   out.grad_pred = grad_loss.data();
   lol::loss({}, shape, in, out);
+
+  // Sprite frames (flat, with a few rectangles): the loss's vanish seeds are sparse, and go
+  // straight into the gradient at their arg-max (dilate_kernels.inl), in their own order.
+  std::vector<float> sprites_prev(n, -1.0f), sprites_pred(n, -1.0f), grad_sprites(n);
+  for (int64_t plane = 0; plane < b * c; ++plane) {
+    for (int64_t k = 0; k < 2; ++k) {
+      const int64_t top = (plane * 7 + k * 13) % (h - 8), left = (plane * 11 + k * 17) % (w - 10);
+      const float value = 0.25f * static_cast<float>(k + 1) + 0.1f * static_cast<float>(plane);
+      for (int64_t i = top; i < top + 6; ++i) {
+        for (int64_t j = left; j < left + 7; ++j) {
+          sprites_prev[(plane * h + i) * w + j] = value;
+          sprites_pred[(plane * h + i) * w + j + 2] = value;
+        }
+      }
+    }
+  }
+  for (int64_t k = 0; k < n; ++k)
+    sprites_pred[k] += 0.01f * uniform(rng);
+  in.pred = sprites_pred.data();
+  in.prev = sprites_prev.data();
+  out.grad_pred = grad_sprites.data();
+  lol::loss({}, shape, in, out);
+
   std::FILE* file = std::fopen(argv[1], "wb");
   if (file == nullptr) return 1;
-  for (const auto* v : {&e, &grad_edges, &dilated, &grad_dilate, &grad_loss}) {
+  for (const auto* v : {&e, &grad_edges, &dilated, &grad_dilate, &grad_loss, &grad_sprites}) {
     std::fwrite(v->data(), sizeof(float), v->size(), file);
   }
   std::printf("%s: wrote %s\n", lol::simd_target(), argv[1]);

@@ -518,7 +518,8 @@ constexpr bool kGatherAtAll = V::width > 1;
 //   grad[k][c] = sum over j ascending with argcol[k][j] = c of tg[k][j]
 // For r <= kGatherMaxRadius each pass gathers, vectorised: output k looks at the 2r + 1 inputs
 // that could have picked it. Beyond, on the scalar target, and for sparse seeds (seeds_sparse()),
-// it scatters the nonzero seeds one at a time in the same order.
+// it scatters the nonzero seeds one at a time in the same order. When accumulating (the loss),
+// sparse seeds skip the stages and go straight into grad at their arg-max, in row-major order.
 
 // target(l) += values[l] for l ascending in [0, n), skipping the zeros (the loss's vanish seeds
 // are nonzero only near prev's edges): a sum from +0 is never -0, so adding +0 or -0 would leave
@@ -548,8 +549,16 @@ LOL_ALWAYS_INLINE void scatter_nonzero(const float* values, int64_t n, Target ta
 // its branches on each vector's lanes are unpredictable), and above 8 % at every r for the loss's
 // vanish seeds, which lie along prev's edges (benchmarks/performance_notes.md).
 constexpr int64_t kScatterTapsPerSeed = 45;
-inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius) noexcept {
-  const int64_t allowed = (2 * radius + 1) * h * w / kScatterTapsPerSeed;
+// The same limit when the seeds go straight into an accumulated gradient (the loss's), which
+// costs less per seed than the two stages: (2r + 1) / 30. Measured on AVX2 (the loss, calls of
+// two builds interleaved, medians): on the loss's own seeds the direct scatter takes 0.92x at
+// r = 1 (8 % nonzero), 0.86-0.90x at r = 2, 0.91x at r = 4; on seeds at random pixels it loses
+// to the gather by 6-7 % at r = 1 with 15 % nonzero and at r = 2 with 24 %, and ties at r = 4
+// with 33 %.
+constexpr int64_t kDirectTapsPerSeed = 30;
+inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius,
+                         int64_t taps_per_seed = kScatterTapsPerSeed) noexcept {
+  const int64_t allowed = (2 * radius + 1) * h * w / taps_per_seed;
   int64_t count = 0;
   for (int64_t i = 0; i < h && count < allowed; ++i) {
     for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
@@ -573,8 +582,24 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   float* sums = tg + h * w + 4 * (w + kPad);  // w: one row of routed sums
 
   const int64_t r = max_i64(rh, rv);  // r = 0 copies: no gather, nothing to count
-  const bool gather =
-      kGatherAtAll && r > 0 && r <= kGatherMaxRadius && !seeds_sparse(seed, h, w, r);
+  const bool count = r > 0 && r <= kGatherMaxRadius && (accumulate || kGatherAtAll);
+  const bool sparse =
+      r > kGatherMaxRadius ||
+      (count && seeds_sparse(seed, h, w, r, accumulate ? kDirectTapsPerSeed : kScatterTapsPerSeed));
+  if (accumulate && sparse) {
+    // Each nonzero seed straight into grad at its arg-max, the seeds in row-major order: no
+    // partial sums to clear, fill and read back. Its own order of sums (documented in
+    // kernel_table.hpp), decided and taken alike on every target.
+    for (int64_t i = 0; i < h; ++i) {
+      const float* arg_row = argrow + i * w;
+      scatter_nonzero(seed + i * w, w, [grad, arg_row, argcol, w](int64_t l) -> float& {
+        const int64_t k = index_at(arg_row, l);
+        return grad[k * w + index_at(argcol, k * w + l)];
+      });
+    }
+    return;
+  }
+  const bool gather = kGatherAtAll && r > 0 && r <= kGatherMaxRadius && !sparse;
   const bool gather_vertical = gather && rv > 0;
   const bool gather_horizontal = gather && rh > 0 && w <= kFloatIndexLimit;
 

@@ -50,8 +50,8 @@ inline constexpr int64_t kVanHerkRowStrip = 16;
 // Floats of padding per row of the row maxima when both passes are van Herk.
 inline constexpr int64_t kVanHerkRowPad = 16;
 // The dilation's backward gathers the 2r + 1 candidates of each pixel up to this radius and
-// scatters beyond (the same sums in the same order): measured on dense seeds, the scatter wins
-// from r = 8. Sparse seeds scatter at every radius (seeds_sparse() in dilate_kernels.inl).
+// scatters beyond: measured on dense seeds, the scatter wins from r = 8. Sparse seeds scatter at
+// every radius (seeds_sparse() in dilate_kernels.inl).
 inline constexpr int64_t kGatherMaxRadius = 6;
 
 // Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
@@ -93,7 +93,11 @@ struct KernelTable {
                  float* argcol, float* argrow, float* scratch) noexcept;
 
   // grad = (or, when accumulate, +=) the vector-Jacobian product of dilate() at seed, from the
-  // argcol, argrow that dilate() wrote for the same plane and radius.
+  // argcol, argrow that dilate() wrote for the same plane and radius. Sums in the documented
+  // two-stage order (docs/loss.md), except when accumulating sparse seeds (fewer than
+  // (2r + 1) / 30 nonzero, or any seeds beyond kGatherMaxRadius): then each nonzero seed is added
+  // straight into grad at its arg-max, the seeds in row-major order. The choice depends on the
+  // seeds alone, so every target and thread count takes it alike.
   void (*dilate_backward)(const float* argcol, const float* argrow, const float* seed,
                           int64_t height, int64_t width, int64_t radius, float* grad,
                           bool accumulate, float* scratch) noexcept;
