@@ -74,6 +74,47 @@ LOL_ALWAYS_INLINE void window_max(Tap tap, int64_t w, float* out) noexcept {
   });
 }
 
+// Four outputs at once of the column pass's direct scan, without indices: out_k (k = 0 .. 3, rows
+// out_stride apart) = the maximum of row(k) .. row(k + kTaps - 1), in the window's order. The four
+// windows share their middle rows C = row(3) .. row(kTaps - 1): out_k = max(L_k, C, R_k), L_k the
+// rows before C (row(k) .. row(2)), R_k those after (row(kTaps) .. row(kTaps - 1 + k)), each a
+// running maximum. Per output, about kTaps / 2 max and 3 loads instead of kTaps - 1 and kTaps.
+// later(a, b) takes b, which covers later rows, only when it is greater: among equal values the
+// earliest row wins, the direct scan's tie rule, with the same bits.
+template <int64_t kTaps, class Row>
+LOL_ALWAYS_INLINE void window_max_four(Row row, int64_t w, float* out,
+                                       int64_t out_stride) noexcept {
+  if constexpr (kTaps < 3) {  // instantiated by with_taps, never called: r >= 1
+    __builtin_trap();
+  } else {
+    for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+      using O = decltype(ops);
+      auto at = [&](int64_t k) LOL_INLINE_LAMBDA { return O::load(row(k) + j); };
+      auto later = [](typename O::F a, typename O::F b) LOL_INLINE_LAMBDA { return O::max(b, a); };
+      const auto l2 = at(2);
+      const auto l1 = later(at(1), l2);
+      const auto l0 = later(at(0), l1);
+      const auto r1 = at(kTaps);
+      const auto r2 = later(r1, at(kTaps + 1));
+      const auto r3 = later(r2, at(kTaps + 2));
+      if constexpr (kTaps == 3) {  // no middle rows
+        O::store(out + j, l0);
+        O::store(out + out_stride + j, later(l1, r1));
+        O::store(out + 2 * out_stride + j, later(l2, r2));
+        O::store(out + 3 * out_stride + j, r3);
+      } else {
+        auto c = at(3);
+        for (int64_t k = 4; k < kTaps; ++k)
+          c = later(c, at(k));
+        O::store(out + j, later(l0, c));
+        O::store(out + out_stride + j, later(later(l1, c), r1));
+        O::store(out + 2 * out_stride + j, later(later(l2, c), r2));
+        O::store(out + 3 * out_stride + j, later(c, r3));
+      }
+    });
+  }
+}
+
 // Row pass, direct, over the h rows of a: t[i][j] = max a[i][max(0, j-r) .. min(w-1, j+r)],
 // 1 <= r <= kDirectMaxRadius. pad holds w + 2r floats: each row is copied between -inf ends.
 // O::max(v, best) is v > best ? v : best: the earlier column wins ties. The window's length is
@@ -203,7 +244,18 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
   const int64_t interior_first = min_i64(r, h), interior_last = h - 1 - r;
   for (int64_t i = 0; i < interior_first; ++i)
     rows(i, i, min_i64(i + r, h - 1) + 1);
-  if (interior_first <= interior_last) rows(interior_first, interior_last, 2 * r + 1);
+  int64_t blocks_end = interior_first;  // without indices, the interior four rows at a time
+  if (!want_index && interior_first + 3 <= interior_last) {
+    with_taps(2 * r + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+      for (; blocks_end + 3 <= interior_last; blocks_end += 4) {
+        const float* first = t + (blocks_end - r) * w;
+        window_max_four<decltype(taps)::value>([first, w](int64_t k)
+                                                   LOL_INLINE_LAMBDA { return first + k * w; },
+                                               w, out + blocks_end * w, w);
+      }
+    });
+  }
+  if (blocks_end <= interior_last) rows(blocks_end, interior_last, 2 * r + 1);
   for (int64_t i = max_i64(interior_last + 1, interior_first); i < h; ++i)
     rows(i, i, min_i64(i + r, h - 1) - max_i64(i - r, 0) + 1);
 }
@@ -215,19 +267,28 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
 inline void dilate_plane_rolling(const float* a, int64_t h, int64_t w, int64_t rh, int64_t rv,
                                  float* out, float* ring, int64_t ring_stride,
                                  float* pad) noexcept {
-  const int64_t slots = 2 * rv + 1;
-  int64_t made = 0;  // rows of row maxima made so far
-  for (int64_t i = 0; i < h; ++i) {
-    const int64_t lo = max_i64(i - rv, 0), hi = min_i64(i + rv, h - 1);
+  const int64_t slots = 2 * rv + 4;  // the rows of four windows (only h of them are ever made)
+  int64_t made = 0;                  // rows of row maxima made so far
+  const float* window[2 * kDirectMaxRadius + 4];  // its rows in ascending order: the tie rule
+  for (int64_t i = 0; i < h;) {
+    const bool four = i >= rv && i + 3 + rv <= h - 1;  // four whole windows
+    const int64_t lo = max_i64(i - rv, 0), hi = min_i64(i + (four ? 3 : 0) + rv, h - 1);
     for (; made <= hi; ++made)
       dilate_rows_direct(a + made * w, 1, w, rh, ring + (made % slots) * ring_stride, nullptr, pad);
-    const float* window[2 * kDirectMaxRadius + 1];  // its rows in ascending order: the tie rule
     for (int64_t k = lo; k <= hi; ++k)
       window[k - lo] = ring + (k % slots) * ring_stride;
+    auto row = [&](int64_t k) LOL_INLINE_LAMBDA { return window[k]; };
+    if (four) {
+      with_taps(2 * rv + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+        window_max_four<decltype(taps)::value>(row, w, out + i * w, w);
+      });
+      i += 4;
+      continue;
+    }
     with_taps(hi - lo + 1, [&](auto taps) LOL_INLINE_LAMBDA {
-      window_max<decltype(taps)::value>([&](int64_t k) LOL_INLINE_LAMBDA { return window[k]; }, w,
-                                        out + i * w);
+      window_max<decltype(taps)::value>(row, w, out + i * w);
     });
+    ++i;
   }
 }
 
