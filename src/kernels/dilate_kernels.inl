@@ -643,10 +643,13 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   float* sums = tg + h * w + 4 * (w + kPad);  // w: one row of routed sums
 
   const int64_t r = max_i64(rh, rv);  // r = 0 copies: no gather, nothing to count
-  const bool count = r > 0 && r <= kGatherMaxRadius && (accumulate || kGatherAtAll);
+  // The seeds are counted only where the count decides something: up to kGatherMaxRadius, and
+  // on the scalar target (which never gathers) only for the direct scatter.
+  const bool count_seeds = r > 0 && r <= kGatherMaxRadius && (accumulate || kGatherAtAll);
   const bool sparse =
       r > kGatherMaxRadius ||
-      (count && seeds_sparse(seed, h, w, r, accumulate ? kDirectTapsPerSeed : kScatterTapsPerSeed));
+      (count_seeds &&
+       seeds_sparse(seed, h, w, r, accumulate ? kDirectTapsPerSeed : kScatterTapsPerSeed));
   if (accumulate && sparse) {
     // Each nonzero seed straight into grad at its arg-max, the seeds in row-major order: no
     // partial sums to clear, fill and read back. Its own order of sums (documented in
