@@ -7,6 +7,7 @@
 #include "saved_estimator_bytes.hpp"
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,25 @@ TEST(FuzzFindings, LoadRefusesBytesAfterTheRadiusHistogram) {
                 "lol_mask_estimator_load: the radius histogram's size does not match the buffer");
       EXPECT_EQ(out, reinterpret_cast<lol_mask_estimator*>(&bytes));
     }
+  }
+}
+
+// lol_fuzz_operators: lol_dilate_backward on NaN frames (a is not checked) read and wrote outside
+// the plane. Van Herk's backward chain starts at -inf with no row and took a value only when it
+// was >= its own, which NaN never is, so index -1 reached the backward's scatter. Every seed of
+// 1 must land on some pixel of the plane: the routed gradient sums to the number of seeds.
+TEST(FuzzFindings, DilateBackwardOfNaNFramesRoutesEverySeedInsideThePlane) {
+  const int64_t h = 9, w = 13;
+  const lol_shape s = {1, 1, h, w, LOL_LAYOUT_NCHW};
+  const std::vector<float> a(static_cast<size_t>(h * w), std::numeric_limits<float>::quiet_NaN());
+  const std::vector<float> seeds(a.size(), 1.0f);
+  for (const int32_t radius : {3, 5, 8}) {  // van Herk in both passes
+    std::vector<float> grad(a.size(), -7.0f);
+    ASSERT_EQ(lol_dilate_backward(&s, a.data(), radius, seeds.data(), grad.data()), LOL_OK);
+    float total = 0.0f;
+    for (const float g : grad)
+      total += g;
+    EXPECT_EQ(total, static_cast<float>(h * w)) << "radius " << radius;
   }
 }
 

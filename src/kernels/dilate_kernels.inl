@@ -353,13 +353,16 @@ struct IndexedChain {
     value = O::select(greater, x.value, value);
     index = O::select(greater, x.index, index);
   }
+  // "Not less" rather than ">=": the same for numbers, and a NaN (a is not checked) is taken
+  // too, so that S, which starts at -inf with no row, always holds a real row's index.
   void backward(const IndexedChain& x) noexcept {
-    const auto at_least = x.value >= value;
+    const auto at_least = !(x.value < value);
     value = O::select(at_least, x.value, value);
     index = O::select(at_least, x.index, index);
   }
+  // S when not less than G (a NaN S included): G may still be -inf with no row.
   static IndexedChain combine(const IndexedChain& s, const IndexedChain& g) noexcept {
-    const auto take_s = s.value >= g.value;
+    const auto take_s = !(s.value < g.value);
     return {O::select(take_s, s.value, g.value), O::select(take_s, s.index, g.index)};
   }
 };
