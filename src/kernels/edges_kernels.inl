@@ -75,22 +75,24 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   float* as_rows[3] = {scratch, scratch + w, scratch + 2 * w};  // dL/ds of rows i = 0, 1, 2 mod 3
   float* bd_rows[3] = {scratch + 3 * w, scratch + 4 * w, scratch + 5 * w};  // dL/dd
   float* padded = scratch + 6 * w;
-  // a[1 + j] = g * gxq and b[1 + j] = g * gyq, zero at both ends; two of each, made a row ahead
-  // (as in edges_plane: pass 1 reads them one float off from where they were stored).
-  float* a_rows[2] = {padded, padded + 2 * (w + 2)};
-  float* b_rows[2] = {padded + (w + 2), padded + 3 * (w + 2)};
-  float* zero = padded + 4 * (w + 2);  // w + 2 zeros: the rows outside the plane
+  // a[1 + j] = g * gxq and b[1 + j] = g * gyq, zero at both ends; three of each, made two rows
+  // ahead: pass 1 reads them one float off from where they were stored, and a load straddling two
+  // stores waits for both to reach the cache (as in edges_plane). One row ahead, some were still
+  // in flight: two rows ahead measured 0.95-1.00x for the loss (median 0.98 of six comparisons).
+  float* a_rows[3] = {padded, padded + 2 * (w + 2), padded + 4 * (w + 2)};
+  float* b_rows[3] = {padded + (w + 2), padded + 3 * (w + 2), padded + 5 * (w + 2)};
+  float* zero = padded + 6 * (w + 2);  // w + 2 zeros: the rows outside the plane
   for (int64_t j = 0; j < w + 2; ++j)
     zero[j] = 0.0f;
-  for (int64_t k = 0; k < 2; ++k)
+  for (int64_t k = 0; k < 3; ++k)
     a_rows[k][0] = a_rows[k][w + 1] = b_rows[k][0] = b_rows[k][w + 1] = 0.0f;
   const bool central = p.central;
   auto products = [&](int64_t i) {
     const float* g_row = g + i * w;
     const float* gxq_row = gxq + i * w;
     const float* gyq_row = gyq + i * w;
-    float* a = a_rows[i & 1];
-    float* b = b_rows[i & 1];
+    float* a = a_rows[i % 3];
+    float* b = b_rows[i % 3];
     for_each_lane(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
       const auto gv = O::load(g_row + j);
@@ -98,11 +100,11 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
       O::store(b + 1 + j, gv * O::load(gyq_row + j));
     });
   };
-  // Pass 1 on row i (its products made), then the products of row i + 1.
+  // The products of row i + 2, then pass 1 on row i (its products made two rows before).
   auto horizontal = [&](int64_t i) {
-    if (i + 1 < h) products(i + 1);
-    const float* a = a_rows[i & 1];
-    const float* b = b_rows[i & 1];
+    if (i + 2 < h) products(i + 2);
+    const float* a = a_rows[i % 3];
+    const float* b = b_rows[i % 3];
     float* as_row = as_rows[i % 3];
     float* bd_row = bd_rows[i % 3];
     // gx[j] = s[j+1] - s[j-1]  =>  dL/ds[k] = a[k-1] - a[k+1];  gy[j] = d[j-1] + 2d[j] + d[j+1].
@@ -132,6 +134,7 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   // rows -1 and h fold onto rows 0 and h - 1: row -1 carries dL/ds[0] - dL/dd[0] (central:
   // -dL/dd[0]), row h carries dL/ds[h-1] + dL/dd[h-1] (central: dL/dd[h-1]).
   products(0);
+  if (h > 1) products(1);
   horizontal(0);
   for (int64_t i = 0; i < h; ++i) {
     if (i + 1 < h) horizontal(i + 1);

@@ -59,7 +59,7 @@ inline int64_t edges_scratch(int64_t width) {
   return 4 * (width + 2);
 }
 inline int64_t edges_backward_scratch(int64_t width) {
-  return 6 * width + 5 * (width + 2);
+  return 6 * width + 7 * (width + 2);
 }
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius);
 inline int64_t dilate_backward_scratch(int64_t height, int64_t width) {
