@@ -77,8 +77,9 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   float* padded = scratch + 6 * w;
   // a[1 + j] = g * gxq and b[1 + j] = g * gyq, zero at both ends; three of each, made two rows
   // ahead: pass 1 reads them one float off from where they were stored, and a load straddling two
-  // stores waits for both to reach the cache (as in edges_plane). One row ahead, some were still
-  // in flight: two rows ahead measured 0.95-1.00x for the loss (median 0.98 of six comparisons).
+  // stores waits for both to reach the cache (as in edges_plane). Two rows ahead instead of one
+  // gives those stores a row longer to drain: the loss took 0.95-1.00x (median 0.98 of six
+  // comparisons; the same change measured slower in edges_plane, which stays one row ahead).
   float* a_rows[3] = {padded, padded + 2 * (w + 2), padded + 4 * (w + 2)};
   float* b_rows[3] = {padded + (w + 2), padded + 3 * (w + 2), padded + 5 * (w + 2)};
   float* zero = padded + 6 * (w + 2);  // w + 2 zeros: the rows outside the plane
