@@ -471,8 +471,10 @@ inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r,
 
 static_assert(4 * V::width <= kVanHerkGroupFloats, "van Herk's groups fit its scratch");
 
-// van_herk_group over the w columns of a strip: four vectors at a time, then one, then single
-// lanes. suffix: 2 Chain::parts min(2r + 1, n) kVanHerkGroupFloats floats.
+// van_herk_group over the w columns of a strip: four vectors at a time, then two, then one, then
+// single lanes. suffix: 2 Chain::parts min(2r + 1, n) kVanHerkGroupFloats floats. Two side by
+// side are the row pass's 16-row strips on AVX2: one vector at a time, each sweep waited on its
+// own chains (Zen 3: the value-only dilation at r = 8-32 took 0.77-0.93x with pairs).
 template <template <class> class Chain>
 inline void van_herk_columns(const float* t, int64_t n, int64_t w, int64_t stride, int64_t r,
                              float* out, float* out_index, int64_t out_stride,
@@ -482,6 +484,10 @@ inline void van_herk_columns(const float* t, int64_t n, int64_t w, int64_t strid
   if constexpr (V::width > 1) {
     for (; c + 4 * V::width <= w; c += 4 * V::width) {
       van_herk_group<Chain<V>, 4>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
+                                  suffix);
+    }
+    for (; c + 2 * V::width <= w; c += 2 * V::width) {
+      van_herk_group<Chain<V>, 2>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
                                   suffix);
     }
     for (; c + V::width <= w; c += V::width) {
