@@ -21,7 +21,7 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   // maxima and their indices (at most `rows` rows each) for a group of columns, and for the row
   // pass three transposed strips (input, maxima, indices).
   const int64_t direct_max =
-      smaller(direct_max_radius(width, false), direct_max_radius(width, true));
+      smaller(direct_max_radius(height, width, false), direct_max_radius(height, width, true));
   int64_t van_herk = 0;
   if (vertical > direct_max) {
     van_herk = 4 * smaller(2 * vertical + 1, height) * kVanHerkGroupFloats;

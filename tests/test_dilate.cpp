@@ -394,6 +394,24 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
+// Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 8
+// (kDirectMaxRadiusValuesHuge), with unrolled windows of up to 17 taps; van Herk from r = 9.
+TEST(DilateRolling, HugePlanesMatchBruteForceBitwise) {
+  const Dims d{1, 1, 1024, 1025};
+  for (const Kind kind : {Kind::random, Kind::signed_zero}) {
+    const uint32_t seed = 17 + static_cast<uint32_t>(kind);
+    const std::vector<float> a = MakeData(d, kind, seed);
+    const std::vector<float> grad_out = MakeSeed(d, seed + 1);
+    for (const int32_t r : {5, 8, 9}) {
+      SCOPED_TRACE(std::string(KindName(kind)) + ", radius " + std::to_string(r));
+      const Reference ref = RefDilate(d, a, r, grad_out);
+      const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
+      ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
+      ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
+    }
+  }
+}
+
 // The loss's vanish seeds are zero away from prev's edges. Up to r = 6 the backward gathers,
 // unless fewer than (2r + 1) / 45 of the seeds are nonzero; then, and at every r beyond, it
 // scatters the nonzero seeds (seeds_sparse() in src/kernels/dilate_kernels.inl). Seeds dense;

@@ -30,8 +30,8 @@ inline void fill_floats(float value, int64_t count, float* to) noexcept {
 // direct_max_radius()), or the backward's gathers: 2r + 1 along rows, and 2r + 4 rows for the
 // column stage's four outputs, r <= kGatherMaxRadius.
 constexpr int64_t kMaxTaps =
-    max_i64(2 * max_i64(kDirectMaxRadiusIndexed,
-                        max_i64(kDirectMaxRadiusValues, kDirectMaxRadiusValuesWide)) +
+    max_i64(2 * max_i64(max_i64(kDirectMaxRadiusIndexed, kDirectMaxRadiusValues),
+                        max_i64(kDirectMaxRadiusValuesWide, kDirectMaxRadiusValuesHuge)) +
                 1,
             2 * kGatherMaxRadius + 4);
 static_assert(kMaxTaps <= 2 * kDirectMaxRadius + 1,
@@ -520,7 +520,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   const int64_t rh = min_i64(radius, w - 1);  // a window of r >= w - 1 already spans the row
   const int64_t rv = min_i64(radius, h - 1);
   const bool want_index = argcol != nullptr;
-  const int64_t direct_max = direct_max_radius(w, want_index);
+  const int64_t direct_max = direct_max_radius(h, w, want_index);
   // The row maxima, h rows of w. When both passes are van Herk they are padded to t_stride: with
   // a power-of-two width, rows a multiple of 4 KB apart share an L1 set, which the transposed
   // stores and the column pass's reads then thrash.

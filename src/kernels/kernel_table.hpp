@@ -24,22 +24,33 @@ struct EdgeParams {
 // direct_max_radius(), the crossover measured on AVX-512 (docs/performance.md): without indices,
 // van Herk wins from r = 3 on planes up to 256 wide, while on wide planes (1024), which stream
 // from beyond L2, the direct scan's sequential rows keep it ahead up to r = 4 (at r = 5 van Herk
-// takes 0.75x of its time at 1024 x 1024, 0.91x at 512 x 512); with indices, from
-// r = kDirectMaxRadiusIndexed + 1. kDirectMaxRadius bounds every direct scan (and the unrolled
-// window lengths).
+// took 0.75x of its time at 1024 x 1024, 0.91x at 512 x 512, before the direct scans rolled and
+// shared rows); with indices, from r = kDirectMaxRadiusIndexed + 1. On the Zen 3 machine, since
+// then, the rolling direct scans stay ahead up to r = 8 on planes of 4 MB and more (below).
+// kDirectMaxRadius bounds every direct scan (and the unrolled window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
 inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
 inline constexpr int64_t kDirectMaxRadiusValues = 2;      // planes under 512 wide
 inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;  // planes 512 wide or more
+// Planes 512 wide or more of at least kHugePlanePixels (4 MB): on the Zen 3 machine van Herk's
+// round trip of a plane of row maxima goes beyond what its shared L3 keeps, while the direct
+// scans roll through a ring of rows (dilate_plane_rolling). At 1024 x 1024 and 2048 x 512 the
+// direct scans took 0.65-0.8x van Herk's time at r = 5 and 6, 0.78-0.95x at r = 8, about 1.0x at
+// r = 10 and 1.35-1.5x at r = 12; at 1024 x 256 (1 MB) 1.1x at r = 6 already (lol_dilate of the
+// two builds side by side, min and median of 60-150 interleaved calls).
+inline constexpr int64_t kDirectMaxRadiusValuesHuge = 8;
+inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
 // Planes of at least this many pixels (512 KB of row maxima, half of this machine's L2) dilate
 // rolling, row by row, when both passes are direct and no indices are wanted: their row maxima
 // would not stay in cache. Smaller planes keep the two whole passes (measured, runs in random
 // order, min of 10: rolling's per-row dispatch makes a 64 x 64 plane 1.5x slower, 256 x 256 0.98x
 // at r = 1 and 1.16x at r = 2; 1024 x 1024 takes 0.74x at r = 1 and 0.80x at r = 2).
 inline constexpr int64_t kRollingMinPixels = int64_t{1} << 17;
-inline int64_t direct_max_radius(int64_t width, bool with_index) {
+inline int64_t direct_max_radius(int64_t height, int64_t width, bool with_index) {
   if (with_index) return kDirectMaxRadiusIndexed;
-  return width < 512 ? kDirectMaxRadiusValues : kDirectMaxRadiusValuesWide;
+  if (width < 512) return kDirectMaxRadiusValues;
+  return height * width < kHugePlanePixels ? kDirectMaxRadiusValuesWide
+                                           : kDirectMaxRadiusValuesHuge;
 }
 // Van Herk runs groups of at most this many columns side by side (four vectors of the widest
 // target): its scratch is sized for it.
