@@ -395,14 +395,15 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
 }
 
 // Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 8
-// (kDirectMaxRadiusValuesHuge), with unrolled windows of up to 17 taps; van Herk from r = 9.
+// (kDirectMaxRadiusValuesHuge), with unrolled windows of up to 17 taps, and van Herk takes over
+// from r = 9; with indices (the backward's forward pass) the direct scans run up to r = 6.
 TEST(DilateRolling, HugePlanesMatchBruteForceBitwise) {
   const Dims d{1, 1, 1024, 1025};
   for (const Kind kind : {Kind::random, Kind::signed_zero}) {
     const uint32_t seed = 17 + static_cast<uint32_t>(kind);
     const std::vector<float> a = MakeData(d, kind, seed);
     const std::vector<float> grad_out = MakeSeed(d, seed + 1);
-    for (const int32_t r : {5, 8, 9}) {
+    for (const int32_t r : {6, 7, 8, 9}) {
       SCOPED_TRACE(std::string(KindName(kind)) + ", radius " + std::to_string(r));
       const Reference ref = RefDilate(d, a, r, grad_out);
       const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);

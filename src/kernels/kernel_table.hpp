@@ -32,13 +32,18 @@ inline constexpr int64_t kDirectMaxRadius = 12;
 inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
 inline constexpr int64_t kDirectMaxRadiusValues = 2;      // planes under 512 wide
 inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;  // planes 512 wide or more
-// Planes 512 wide or more of at least kHugePlanePixels (4 MB): on the Zen 3 machine van Herk's
-// round trip of a plane of row maxima goes beyond what its shared L3 keeps, while the direct
-// scans roll through a ring of rows (dilate_plane_rolling). At 1024 x 1024 and 2048 x 512 the
-// direct scans took 0.65-0.8x van Herk's time at r = 5 and 6, 0.78-0.95x at r = 8, about 1.0x at
-// r = 10 and 1.35-1.5x at r = 12; at 1024 x 256 (1 MB) 1.1x at r = 6 already (lol_dilate of the
-// two builds side by side, min and median of 60-150 interleaved calls).
+// Planes 512 wide or more of at least kHugePlanePixels (4 MB), without indices: on the Zen 3
+// machine van Herk's round trip of a plane of row maxima goes beyond what its shared L3 keeps,
+// while the direct scans roll through a ring of rows (dilate_plane_rolling). At 1024 x 1024 and
+// 2048 x 512 the direct scans took 0.65-0.8x van Herk's time at r = 5 and 6, 0.78-0.95x at r = 8,
+// about 1.0x at r = 10 and 1.35-1.5x at r = 12; at 1024 x 256 (1 MB) 1.1x at r = 6 already
+// (lol_dilate of the two builds side by side, min and median of 60-150 interleaved calls).
 inline constexpr int64_t kDirectMaxRadiusValuesHuge = 8;
+// The same planes with indices (pred's dilation in the loss, the dilation's backward): the loss
+// at (1, 3, 1024, 1024) took 0.83-0.89x at r = 3 and 4, 0.88-0.90x at r = 5, 0.93-0.97x at r = 6
+// and 0.98-1.0x at r = 8 with the direct scans (lol_loss of the builds side by side, medians of
+// 16-20 interleaved calls).
+inline constexpr int64_t kDirectMaxRadiusIndexedHuge = 6;
 inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
 // Planes of at least this many pixels (512 KB of row maxima, half of this machine's L2) dilate
 // rolling, row by row, when both passes are direct and no indices are wanted: their row maxima
@@ -47,10 +52,10 @@ inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
 // at r = 1 and 1.16x at r = 2; 1024 x 1024 takes 0.74x at r = 1 and 0.80x at r = 2).
 inline constexpr int64_t kRollingMinPixels = int64_t{1} << 17;
 inline int64_t direct_max_radius(int64_t height, int64_t width, bool with_index) {
-  if (with_index) return kDirectMaxRadiusIndexed;
+  const bool huge = width >= 512 && height * width >= kHugePlanePixels;
+  if (with_index) return huge ? kDirectMaxRadiusIndexedHuge : kDirectMaxRadiusIndexed;
   if (width < 512) return kDirectMaxRadiusValues;
-  return height * width < kHugePlanePixels ? kDirectMaxRadiusValuesWide
-                                           : kDirectMaxRadiusValuesHuge;
+  return huge ? kDirectMaxRadiusValuesHuge : kDirectMaxRadiusValuesWide;
 }
 // Van Herk runs groups of at most this many columns side by side (four vectors of the widest
 // target): its scratch is sized for it.
