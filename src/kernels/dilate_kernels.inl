@@ -30,11 +30,9 @@ inline void fill_floats(float value, int64_t count, float* to) noexcept {
 // direct_max_radius()), or the backward's gathers: 2r + 1 along rows, and 2r + 4 rows for the
 // column stage's four outputs, r <= kGatherMaxRadius.
 constexpr int64_t kMaxTaps =
-    max_i64(2 * max_i64(max_i64(kDirectMaxRadiusIndexed, kDirectMaxRadiusIndexedHuge),
-                        max_i64(max_i64(kDirectMaxRadiusValues, kDirectMaxRadiusValuesWide),
-                                kDirectMaxRadiusValuesHuge)) +
-                1,
-            2 * kGatherMaxRadius + 4);
+    std::max({2 * kDirectMaxRadiusIndexed + 1, 2 * kDirectMaxRadiusIndexedHuge + 1,
+              2 * kDirectMaxRadiusValues + 1, 2 * kDirectMaxRadiusValuesWide + 1,
+              2 * kDirectMaxRadiusValuesHuge + 1, 2 * kGatherMaxRadius + 4});
 static_assert(kMaxTaps <= 2 * kDirectMaxRadius + 1,
               "the scans' pads are sized by kDirectMaxRadius");
 

@@ -4,6 +4,7 @@
 //   LOL_TARGET_NAME   the name lol_simd_target() reports
 //   LOL_TARGET_TABLE  the table's accessor, declared in kernel_table.hpp
 //   LOL_TARGET_ARCH   the xsimd architecture (absent for the scalar target)
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
