@@ -30,8 +30,11 @@ struct EdgeParams {
 // kDirectMaxRadius bounds every direct scan (and the unrolled window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
 inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
-inline constexpr int64_t kDirectMaxRadiusValues = 2;      // planes under 512 wide
-inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;  // planes 512 wide or more
+// Planes under 256 wide; and 256 wide or more. 256 was 512 until the Zen 3 machine measured the
+// direct scans at 0.82-0.89x van Herk's time at 256 x 256 and r = 3-4, 0.70-0.87x at 384 x 384
+// (lol_dilate of the builds side by side, min and median of 100-200 interleaved calls).
+inline constexpr int64_t kDirectMaxRadiusValues = 2;
+inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;
 // Planes 512 wide or more of at least kHugePlanePixels (4 MB), without indices: on the Zen 3
 // machine van Herk's round trip of a plane of row maxima goes beyond what its shared L3 keeps,
 // while the direct scans roll through a ring of rows (dilate_plane_rolling). At 1024 x 1024 and
@@ -54,7 +57,7 @@ inline constexpr int64_t kRollingMinPixels = int64_t{1} << 17;
 inline int64_t direct_max_radius(int64_t height, int64_t width, bool with_index) {
   const bool huge = width >= 512 && height * width >= kHugePlanePixels;
   if (with_index) return huge ? kDirectMaxRadiusIndexedHuge : kDirectMaxRadiusIndexed;
-  if (width < 512) return kDirectMaxRadiusValues;
+  if (width < 256) return kDirectMaxRadiusValues;
   return huge ? kDirectMaxRadiusValuesHuge : kDirectMaxRadiusValuesWide;
 }
 // Van Herk runs groups of at most this many columns side by side (four vectors of the widest
