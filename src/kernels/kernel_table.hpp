@@ -21,20 +21,21 @@ struct EdgeParams {
 
 // The direct window scan costs 2r + 1 taps per pixel and pass; van Herk / Gil-Werman three
 // compares whatever r, plus transposes for the row pass. The direct scan runs up to
-// direct_max_radius(), the crossover measured on AVX-512 (docs/performance.md): without indices,
-// van Herk wins from r = 3 on planes up to 256 wide, while on wide planes (1024), which stream
-// from beyond L2, the direct scan's sequential rows keep it ahead up to r = 4 (at r = 5 van Herk
-// took 0.75x of its time at 1024 x 1024, 0.91x at 512 x 512, before the direct scans rolled and
-// shared rows); with indices, from r = kDirectMaxRadiusIndexed + 1. On the Zen 3 machine, since
+// direct_max_radius(), the crossover first measured on AVX-512 (docs/performance.md): without
+// indices, van Herk won from r = 3 on planes up to 256 wide, while on wide planes (1024), which
+// stream from beyond L2, the direct scan's sequential rows keep it ahead up to r = 4 (at r = 5 van
+// Herk took 0.75x of its time at 1024 x 1024, 0.91x at 512 x 512, before the direct scans rolled
+// and shared rows); with indices, from r = kDirectMaxRadiusIndexed + 1. On the Zen 3 machine, since
 // then, the rolling direct scans stay ahead up to r = 8 on planes of 4 MB and more (below).
 // kDirectMaxRadius bounds every direct scan (and the unrolled window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
 inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
-// Planes under 256 wide; and 256 wide or more. 256 was 512 until the Zen 3 machine measured the
-// direct scans at 0.82-0.89x van Herk's time at 256 x 256 and r = 3-4, 0.70-0.87x at 384 x 384
-// (lol_dilate of the builds side by side, min and median of 100-200 interleaved calls).
-inline constexpr int64_t kDirectMaxRadiusValues = 2;
-inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;
+// Without indices: planes under 256 wide, and planes 256 wide or more. The second bound was 512
+// until the Zen 3 machine measured the direct scans at 0.82-0.89x van Herk's time at 256 x 256
+// and r = 3-4, 0.70-0.87x at 384 x 384 (lol_dilate of the builds side by side, min and median of
+// 100-200 interleaved calls).
+inline constexpr int64_t kDirectMaxRadiusValues = 2;      // planes under 256 wide
+inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;  // planes 256 wide or more
 // Planes 512 wide or more of at least kHugePlanePixels (4 MB), without indices: on the Zen 3
 // machine van Herk's round trip of a plane of row maxima goes beyond what its shared L3 keeps,
 // while the direct scans roll through a ring of rows (dilate_plane_rolling). At 1024 x 1024 and
