@@ -5,6 +5,9 @@
 #include <lol/edges.hpp>
 #include <lol/error.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <random>
 
 #include "reference.hpp"
@@ -162,6 +165,80 @@ TEST(Edges, RipplesUnderTheDeadZoneAreExactlyZero) {
   for (size_t q = 0; q < x.size(); ++q) {
     EXPECT_EQ(e[q], 0.0f);
     EXPECT_EQ(grad[q], 0.0f);
+  }
+}
+
+// E as the kernels compute it, in float, operation for operation (replicate padding, Sobel or
+// central, then sqrt, the ramp and the clamp), for the bit-for-bit check at the dead zone's edge.
+float float_formula_e(const std::vector<float>& x, int64_t h, int64_t w, int64_t i, int64_t j,
+                      bool central, float offset, float ramp_scale) {
+  auto at = [&](int64_t r, int64_t c) {
+    return x[std::clamp<int64_t>(r, 0, h - 1) * w + std::clamp<int64_t>(c, 0, w - 1)];
+  };
+  auto s = [&](int64_t c) {
+    return central ? at(i, c) : (at(i - 1, c) + at(i + 1, c)) + (at(i, c) + at(i, c));
+  };
+  auto d = [&](int64_t c) { return at(i + 1, c) - at(i - 1, c); };
+  const float gx = central ? (s(j + 1) - s(j - 1)) * 0.5f : s(j + 1) - s(j - 1);
+  const float gy = central ? d(j) * 0.5f : (d(j - 1) + d(j + 1)) + (d(j) + d(j));
+  const float ramp = (std::sqrt(gx * gx + gy * gy) - offset) * ramp_scale;
+  const float clamped = ramp > 0.0f ? ramp : 0.0f;  // maxps: NaN and ties give the 0
+  return clamped < 1.0f ? clamped : 1.0f;
+}
+
+TEST(Edges, DeadZoneEdgeIsTheFloatFormulaBitForBit) {
+  // Steps whose response is within a few ulps of the dead zone's edge, vertical and diagonal,
+  // the step columns inside a vector and in the tail: the kernels skip the sqrt of vectors that
+  // are all flat, and that must not move a single pixel's E. Both operators, default range.
+  for (bool central : {false, true}) {
+    const float full = central ? 2.0f * 0.5f : 2.0f * 4.0f, t = 0.05f;
+    const float offset = t * full;
+    float ramp_scale = 1.0f / ((1.0f - t) * full);  // as edge_params() makes it (src/edges.cpp)
+    while ((full - offset) * ramp_scale < 1.0f)
+      ramp_scale = std::nextafter(ramp_scale, 2.0f);
+    // The amplitude whose vertical step's response is offset: 4a (Sobel), a / 2 (central).
+    const float a0 = central ? offset * 2.0f : offset / 4.0f;
+    const int64_t h = 6, w = 21;
+    int64_t zero_near_edge = 0, positive_near_edge = 0;
+    for (int pattern = 0; pattern < 2; ++pattern) {
+      for (int step = -48; step <= 48; ++step) {
+        float a = a0;
+        for (int k = 0; k < std::abs(step); ++k)
+          a = std::nextafter(a, step < 0 ? 0.0f : 1.0f);
+        if (pattern == 1) a *= 0.75f;  // diagonal: gx and gy both nonzero, another crossing
+        std::vector<float> x(h * w);
+        for (int64_t i = 0; i < h; ++i)
+          for (int64_t j = 0; j < w; ++j)
+            x[i * w + j] = (pattern == 0 ? j >= 10 : i + j >= 12) ? a : 0.0f;
+        // The same plane again with the step in the scalar tail (columns 17 on).
+        std::vector<float> x_tail(h * w);
+        for (int64_t i = 0; i < h; ++i)
+          for (int64_t j = 0; j < w; ++j)
+            x_tail[i * w + j] = (pattern == 0 ? j >= 18 : i + j >= 20) ? a : 0.0f;
+        lol::Options o;
+        o.gradient_operator =
+            central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
+        for (const auto* plane : {&x, &x_tail}) {
+          std::vector<float> e(x.size(), -1.0f);
+          lol::edges(o, {1, 1, h, w, lol::Layout::nchw}, plane->data(), e.data());
+          for (int64_t i = 0; i < h; ++i) {
+            for (int64_t j = 0; j < w; ++j) {
+              const float expect = float_formula_e(*plane, h, w, i, j, central, offset, ramp_scale);
+              const float got = e[i * w + j];
+              ASSERT_EQ(std::memcmp(&got, &expect, sizeof got), 0)
+                  << "central " << central << " pattern " << pattern << " step " << step << " at "
+                  << i << "," << j << ": " << got << " vs " << expect;
+              if (pattern == 0 && std::abs(step) <= 2 && (j == 9 || j == 17)) {
+                (expect == 0.0f ? zero_near_edge : positive_near_edge) += 1;
+              }
+            }
+          }
+        }
+      }
+    }
+    // The walk crosses the edge: a few ulps on either side of it were both seen.
+    EXPECT_GT(zero_near_edge, 0) << "central " << central;
+    EXPECT_GT(positive_near_edge, 0) << "central " << central;
   }
 }
 
