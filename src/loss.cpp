@@ -9,6 +9,7 @@
 // Nothing of full (B, C, H, W) size is materialised besides the caller's grad_pred.
 #include "lol/loss.hpp"
 
+#include <cfloat>
 #include <new>
 
 #include "api.hpp"
@@ -65,6 +66,18 @@ void check_loss_inputs(const char* api, const Options& options, const Shape& sha
       }
     }
   }
+}
+
+// The vanish seeds' floor. At most `routes` seeds reach one pixel (the outputs whose windows hold
+// it), each of magnitude at most 1 / kappa; E's backward multiplies their sum by at most
+// ramp_scale and adds up fewer than 32 such products. Seeds at or above this floor keep all of
+// that under FLT_MAX / 8. Only 1 / kappa beyond about 1e34 reaches it (kappa under 6e-35 at r = 4
+// with the default range).
+float seed_floor(const kernels::EdgeParams& params, int64_t h, int64_t w, int64_t r) {
+  const int64_t side = 2 * r + 1;  // r < 2^31
+  const double routes = static_cast<double>(side < h ? side : h) * (side < w ? side : w);
+  const double ramp = params.ramp_scale > 1.0f ? params.ramp_scale : 1.0;
+  return static_cast<float>(-static_cast<double>(FLT_MAX) / (256.0 * routes * ramp));
 }
 
 }  // namespace
@@ -157,7 +170,7 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
     k.edges(params, pred, h, w, e_pred, grad ? gxq : nullptr, grad ? gyq : nullptr, tmp);
     k.dilate(e_pred, h, w, r, d_pred, grad ? argcol : nullptr, grad ? argrow : nullptr, tmp);
     sums[item] = k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n, options.cone_sharpness,
-                              grad ? g : nullptr);
+                              seed_floor(params, h, w, r), grad ? g : nullptr);
     if (!grad) return;
     // d_pred now holds the vanish term's dL/dDilate(E(pred)); g the emerge term's dL/dE(pred).
     k.dilate_backward(argcol, argrow, d_pred, h, w, r, g, true, tmp);

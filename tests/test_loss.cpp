@@ -7,6 +7,7 @@
 #include <lol/loss.hpp>
 
 #include <cstring>
+#include <limits>
 #include <random>
 #include <thread>
 
@@ -342,6 +343,37 @@ TEST(Loss, IdenticalFramesCostNothingWithSmallKappa) {
   EXPECT_EQ(r.loss, 0.0f);
   for (float g : r.grad)
     EXPECT_EQ(g, 0.0f);
+}
+
+TEST(Loss, GradientStaysFiniteDownToTheSmallestKappa) {
+  // Below the smallest nonzero E (about 4e-9 here) P_kappa is the support's indicator, and kappa
+  // no longer changes the loss or the gradient: the vanish seeds, -E(x) M / kappa, land on
+  // arg-maxes where E(pred) = 0, whose E-backward is 0. Down to the subnormals 1 / kappa
+  // overflows, and the seeds routed to one pixel can sum past FLT_MAX; the seeds are clamped so
+  // that none of it reaches the gradient as inf * 0 = NaN.
+  for (int32_t r : {1, 3, 40}) {
+    for (const ref::Dims dims : {ref::Dims{2, 3, 8, 8}, ref::Dims{1, 2, 13, 17}}) {
+      Case k = make_case(dims, std::vector<int32_t>(dims.b, r));
+      k.masked = r == 3;
+      const Batch batch = make_batch(k, 21);
+      k.kappa = 1e-30f;
+      const Result normal = run(k, batch);
+      ASSERT_TRUE(std::isfinite(normal.loss));
+      for (float kappa :
+           {std::numeric_limits<float>::min() * 1.2f, std::numeric_limits<float>::min(), 1e-40f,
+            std::numeric_limits<float>::denorm_min()}) {
+        k.kappa = kappa;
+        const Result tiny = run(k, batch);
+        EXPECT_EQ(tiny.loss, normal.loss) << "kappa " << kappa << " r " << r;
+        for (size_t q = 0; q < tiny.grad.size(); ++q) {
+          ASSERT_TRUE(std::isfinite(tiny.grad[q]))
+              << "kappa " << kappa << " r " << r << " element " << q << ": " << tiny.grad[q];
+          ASSERT_EQ(tiny.grad[q], normal.grad[q])
+              << "kappa " << kappa << " r " << r << " element " << q;
+        }
+      }
+    }
+  }
 }
 
 TEST(Loss, BadRadiusThrowsAndWritesNothing) {

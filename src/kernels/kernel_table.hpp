@@ -125,10 +125,11 @@ struct KernelTable {
   // The loss terms of one plane. Returns sum E_pred * M * (1 - P(d_prev)) and
   // sum E_prev * M * (1 - P(d_pred)). When g is not null: g = M * (1 - P(d_prev)) (dL/dE_pred of
   // the emerge term) and d_pred is overwritten with -E_prev * M * P'(d_pred) (dL/dDilate(E_pred)
-  // of the vanish term). mask may be null (all ones).
+  // of the vanish term), each seed raised to seed_floor (<= 0) if below it. mask may be null (all
+  // ones).
   LossSums (*loss_terms)(const float* e_pred, const float* e_prev, const float* d_prev,
                          float* d_pred, const float* mask, int64_t count, float kappa,
-                         float* g) noexcept;
+                         float seed_floor, float* g) noexcept;
 
   // The chessboard (L-infinity) distance from every pixel of an (h, w) plane to the nearest pixel
   // with e > 0, capped at cap < INT32_MAX (every pixel gets cap when there is none).

@@ -11,7 +11,7 @@ constexpr int64_t kSumBlock = 1024;
 template <bool kUnitKappa>
 inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const float* d_prev,
                                  float* d_pred, const float* mask, int64_t count, float kappa,
-                                 float* g) noexcept {
+                                 float seed_floor, float* g) noexcept {
   LossSums sums;
   // One pixel: the emerge and vanish contributions, and the gradient seeds when g is given.
   auto pixel = [&](auto ops, int64_t p, auto& emerge, auto& vanish) {
@@ -33,8 +33,10 @@ inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const
     if (g) {
       O::store(g + p, emerge_weight);
       // d/dv (1 - min(1, v/kappa)) = -1/kappa below the cone's saturation, 0 at and above it.
-      O::store(d_pred + p, O::select(presence_arg < one, O::set(0.0f) - over_kappa(vanish_weight),
-                                     O::set(0.0f)));
+      // Raised to seed_floor, so that 1/kappa's overflow (a subnormal kappa) and the seeds
+      // routed to one arg-max stay finite through both backward passes: no inf * 0 = NaN.
+      const auto seed = O::max(O::set(0.0f) - over_kappa(vanish_weight), O::set(seed_floor));
+      O::store(d_pred + p, O::select(presence_arg < one, seed, O::set(0.0f)));
     }
   };
   for (int64_t start = 0; start < count; start += kSumBlock) {
@@ -56,8 +58,10 @@ inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const
 
 inline LossSums loss_terms_plane(const float* e_pred, const float* e_prev, const float* d_prev,
                                  float* d_pred, const float* mask, int64_t count, float kappa,
-                                 float* g) noexcept {
-  if (kappa == 1.0f)
-    return loss_terms_kappa<true>(e_pred, e_prev, d_prev, d_pred, mask, count, kappa, g);
-  return loss_terms_kappa<false>(e_pred, e_prev, d_prev, d_pred, mask, count, kappa, g);
+                                 float seed_floor, float* g) noexcept {
+  if (kappa == 1.0f) {
+    return loss_terms_kappa<true>(e_pred, e_prev, d_prev, d_pred, mask, count, kappa, seed_floor,
+                                  g);
+  }
+  return loss_terms_kappa<false>(e_pred, e_prev, d_prev, d_pred, mask, count, kappa, seed_floor, g);
 }
