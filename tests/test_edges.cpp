@@ -188,8 +188,9 @@ float float_formula_e(const std::vector<float>& x, int64_t h, int64_t w, int64_t
 
 TEST(Edges, DeadZoneEdgeIsTheFloatFormulaBitForBit) {
   // Steps whose response is within a few ulps of the dead zone's edge, vertical and diagonal,
-  // the step columns inside a vector and in the tail: the kernels skip the sqrt of vectors that
-  // are all flat, and that must not move a single pixel's E. Both operators, default range.
+  // the step inside a vector and in the scalar tail: there float rounding decides between E = 0
+  // and a tiny E > 0, and every target must give the float formula's bits (as any shortcut
+  // around the sqrt would have to: performance_notes.md). Both operators, default range.
   for (bool central : {false, true}) {
     const float full = central ? 2.0f * 0.5f : 2.0f * 4.0f, t = 0.05f;
     const float offset = t * full;
@@ -206,29 +207,27 @@ TEST(Edges, DeadZoneEdgeIsTheFloatFormulaBitForBit) {
         for (int k = 0; k < std::abs(step); ++k)
           a = std::nextafter(a, step < 0 ? 0.0f : 1.0f);
         if (pattern == 1) a *= 0.75f;  // diagonal: gx and gy both nonzero, another crossing
-        std::vector<float> x(h * w);
-        for (int64_t i = 0; i < h; ++i)
-          for (int64_t j = 0; j < w; ++j)
-            x[i * w + j] = (pattern == 0 ? j >= 10 : i + j >= 12) ? a : 0.0f;
-        // The same plane again with the step in the scalar tail (columns 17 on).
-        std::vector<float> x_tail(h * w);
-        for (int64_t i = 0; i < h; ++i)
-          for (int64_t j = 0; j < w; ++j)
-            x_tail[i * w + j] = (pattern == 0 ? j >= 18 : i + j >= 20) ? a : 0.0f;
         lol::Options o;
         o.gradient_operator =
             central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
-        for (const auto* plane : {&x, &x_tail}) {
+        // The step from column 10 (inside a vector), then from column 18 (in the scalar tail of
+        // AVX2 and AVX-512 rows of 21); its response is in the column before it and its own.
+        for (const int64_t step_column : {10, 18}) {
+          std::vector<float> x(h * w);
+          for (int64_t i = 0; i < h; ++i)
+            for (int64_t j = 0; j < w; ++j)
+              x[i * w + j] =
+                  (pattern == 0 ? j >= step_column : i + j >= step_column + 2) ? a : 0.0f;
           std::vector<float> e(x.size(), -1.0f);
-          lol::edges(o, {1, 1, h, w, lol::Layout::nchw}, plane->data(), e.data());
+          lol::edges(o, {1, 1, h, w, lol::Layout::nchw}, x.data(), e.data());
           for (int64_t i = 0; i < h; ++i) {
             for (int64_t j = 0; j < w; ++j) {
-              const float expect = float_formula_e(*plane, h, w, i, j, central, offset, ramp_scale);
+              const float expect = float_formula_e(x, h, w, i, j, central, offset, ramp_scale);
               const float got = e[i * w + j];
               ASSERT_EQ(std::memcmp(&got, &expect, sizeof got), 0)
                   << "central " << central << " pattern " << pattern << " step " << step << " at "
                   << i << "," << j << ": " << got << " vs " << expect;
-              if (pattern == 0 && std::abs(step) <= 2 && (j == 9 || j == 17)) {
+              if (pattern == 0 && std::abs(step) <= 2 && j == step_column - 1) {
                 (expect == 0.0f ? zero_near_edge : positive_near_edge) += 1;
               }
             }
