@@ -192,7 +192,10 @@ TEST(Edges, DeadZoneEdgeIsTheFloatFormulaBitForBit) {
   // and a tiny E > 0, and every target must give the float formula's bits (as any shortcut
   // around the sqrt would have to: performance_notes.md). Both operators, default range.
   for (bool central : {false, true}) {
-    const float full = central ? 2.0f * 0.5f : 2.0f * 4.0f, t = 0.05f;
+    lol::Options o;
+    o.gradient_operator = central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
+    const float range = o.value_hi - o.value_lo, t = o.edge_threshold;
+    const float full = central ? range * 0.5f : range * 4.0f;
     const float offset = t * full;
     float ramp_scale = 1.0f / ((1.0f - t) * full);  // as edge_params() makes it (src/edges.cpp)
     while ((full - offset) * ramp_scale < 1.0f)
@@ -207,9 +210,6 @@ TEST(Edges, DeadZoneEdgeIsTheFloatFormulaBitForBit) {
         for (int k = 0; k < std::abs(step); ++k)
           a = std::nextafter(a, step < 0 ? 0.0f : 1.0f);
         if (pattern == 1) a *= 0.75f;  // diagonal: gx and gy both nonzero, another crossing
-        lol::Options o;
-        o.gradient_operator =
-            central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
         // The step from column 10 (inside a vector), then from column 18 (in the scalar tail of
         // AVX2 and AVX-512 rows of 21); its response is in the column before it and its own.
         for (const int64_t step_column : {10, 18}) {
