@@ -1,5 +1,6 @@
 #include "parallel.hpp"
 
+#include <sched.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -11,12 +12,21 @@
 
 namespace lol::detail {
 
+int available_cores() noexcept {
+  // Counted once: glibc's get_nprocs, behind std::thread::hardware_concurrency, reads sysfs on
+  // every call (12 us on the VMs measured, more than a small plane's whole dilation).
+  static const int cores = [] {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) > 0) return CPU_COUNT(&set);
+    const unsigned online = std::thread::hardware_concurrency();
+    return online == 0 ? 1 : static_cast<int>(online);
+  }();
+  return cores;
+}
+
 int worker_count(int32_t num_threads, int64_t items) noexcept {
-  int64_t workers = num_threads;
-  if (workers == 0) {
-    const unsigned cores = std::thread::hardware_concurrency();
-    workers = cores == 0 ? 1 : static_cast<int64_t>(cores);
-  }
+  int64_t workers = num_threads == 0 ? available_cores() : num_threads;
   if (workers > items) workers = items;
   return workers < 1 ? 1 : static_cast<int>(workers);
 }
@@ -150,17 +160,17 @@ class Pool {
   std::vector<std::thread> threads_;
 };
 
-// The process's pool, made on first use with one thread fewer than the cores. A forked child has
-// none of its parent's threads: it makes its own (the parent's object is left alone).
+// The process's pool, made on first use with one thread fewer than available_cores(). A forked
+// child has none of its parent's threads: it makes its own (the parent's object is left alone).
 Pool* pool() {
   static std::mutex creating;
   static Pool* instance = nullptr;
   static pid_t owner = 0;
   const std::lock_guard<std::mutex> guard(creating);
   if (instance == nullptr || owner != getpid()) {
-    const unsigned cores = std::thread::hardware_concurrency();
+    const int cores = available_cores();
     try {
-      instance = new Pool(cores > 1 ? static_cast<int>(cores) - 1 : 0);  // lives for the process
+      instance = new Pool(cores - 1);  // lives for the process
     } catch (...) {
       instance = nullptr;
       return nullptr;

@@ -25,7 +25,12 @@ class PlaneBody {
   void (*call_)(void*, int64_t, int);
 };
 
-// The number of workers for `items` planes: num_threads (0 = all cores), at most `items`, >= 1.
+// The CPUs this process may run on (its affinity mask; the online CPUs if that cannot be read),
+// counted at the first call and kept for the process.
+int available_cores() noexcept;
+
+// The number of workers for `items` planes: num_threads (0 = available_cores()), at most `items`,
+// >= 1.
 int worker_count(int32_t num_threads, int64_t items) noexcept;
 
 // Calls body(item, worker) for every item in [0, items), worker in [0, workers). The calling

@@ -33,6 +33,12 @@ target_link_libraries(lol_allocation_tests PRIVATE lol::lol GTest::gtest GTest::
 lol_own_code(lol_allocation_tests)
 add_test(NAME allocation_tests COMMAND lol_allocation_tests)
 
+# num_threads = 0 counts the affinity mask (its own executable: the count is kept per process).
+add_executable(lol_affinity_tests test_affinity.cpp)
+target_link_libraries(lol_affinity_tests PRIVATE lol::lol GTest::gtest GTest::gtest_main)
+lol_own_code(lol_affinity_tests)
+add_test(NAME affinity_tests COMMAND lol_affinity_tests)
+
 # The C ABI when allocations fail: operator new replaced by one that fails on demand. One process
 # per test, so that lol's pools start empty in each.
 add_executable(lol_oom_tests test_out_of_memory.cpp)

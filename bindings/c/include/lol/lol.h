@@ -92,7 +92,7 @@ typedef struct lol_options {
   float sigma_gate;          /* > 0, finite: 1.0; w_b = max(0, 1 - sigma_b / sigma_gate) */
   float lambda;              /* >= 0, finite: 0.01 */
   int32_t reduction;         /* LOL_REDUCTION_MEAN = 0 (default), LOL_REDUCTION_SUM = 1 */
-  int32_t num_threads;       /* >= 0; 0 = all cores (default), 1 = calling thread only */
+  int32_t num_threads;       /* >= 0; 0 = all cores it may run on (default), 1 = calling thread */
   int32_t check_finite; /* 1 = reject NaN/Inf inputs with LOL_ERR_NONFINITE (default), 0 = skip */
 } lol_options;
 
