@@ -137,7 +137,8 @@ struct MaskEstimator::State {
   int64_t height = 0, width = 0;
   int64_t transitions = 0;
   // Bins per pixel of `violations`: with r_ref given, one (violations at r_ref); with r_ref = -1,
-  // kMaskDistanceCap + 1: the violation distance d = 1..cap in bin d - 1, d > cap in the last.
+  // kMaskDistanceCap + 1: the violation distance d = 1..cap in bin d - 1; d > cap, and an edge
+  // with no edge at all in the other frame (a violation at every r), in the last.
   int64_t bins = 1;
   std::vector<uint64_t> edges;       // e[p]
   std::vector<uint64_t> violations;  // height * width * bins
@@ -253,11 +254,14 @@ void MaskEstimator::add(const Options& options, const Shape& shape, const float*
     const int32_t* edge = distance + n;
     for (int64_t p = 0; p < n; ++p) {
       s.edges[p] += static_cast<uint64_t>(edge[p]);
+      // d = full only when the other frame has no edge in that channel (real distances are at
+      // most max(H, W) - 1): Dilate_r of an empty support is empty, a violation at every r.
       const int32_t d = distance[p];
+      const bool no_source = d >= full;
       if (given >= 0) {
-        s.violations[p] += d > given;
+        s.violations[p] += d > given || no_source;
       } else if (d > 0) {
-        const int64_t bin = (d > kMaskDistanceCap ? kMaskDistanceCap + 1 : d) - 1;
+        const int64_t bin = (d > kMaskDistanceCap || no_source ? kMaskDistanceCap + 1 : d) - 1;
         ++s.violations[p * s.bins + bin];
       }
     }

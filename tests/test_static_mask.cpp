@@ -216,6 +216,98 @@ TEST(StaticMask, DamagedBuffersAreRejected) {
   }
 }
 
+// DESIGN.md's counts done by hand: e[p] the transitions in which p is an edge of prev or next,
+// v[p] those in which it is a violation at r (an edge of next outside Dilate_r(supp E(prev)), or
+// of prev outside Dilate_r(supp E(next)), in some channel), each window searched pixel by pixel.
+std::vector<float> MaskByHand(const lol::MaskOptions& o, int64_t batch, int64_t channels, int64_t h,
+                              int64_t w, const std::vector<float>& prev,
+                              const std::vector<float>& next, int32_t r) {
+  const lol::Shape shape{batch, channels, h, w, lol::Layout::nchw};
+  std::vector<float> e_prev(prev.size()), e_next(next.size());
+  lol::edges({}, shape, prev.data(), e_prev.data());
+  lol::edges({}, shape, next.data(), e_next.data());
+  auto near = [&](const float* support, int64_t i, int64_t j) {
+    for (int64_t y = std::max<int64_t>(0, i - r); y <= std::min<int64_t>(h - 1, i + r); ++y) {
+      for (int64_t x = std::max<int64_t>(0, j - r); x <= std::min<int64_t>(w - 1, j + r); ++x) {
+        if (support[y * w + x] > 0.0f) return true;
+      }
+    }
+    return false;
+  };
+  std::vector<int64_t> e(static_cast<size_t>(h * w)), v(e.size());
+  for (int64_t b = 0; b < batch; ++b) {
+    std::vector<bool> edge(e.size()), violation(e.size());
+    for (int64_t c = 0; c < channels; ++c) {
+      const float* a = e_prev.data() + (b * channels + c) * h * w;
+      const float* z = e_next.data() + (b * channels + c) * h * w;
+      for (int64_t i = 0; i < h; ++i) {
+        for (int64_t j = 0; j < w; ++j) {
+          const int64_t p = i * w + j;
+          edge[p] = edge[p] || a[p] > 0.0f || z[p] > 0.0f;
+          violation[p] =
+              violation[p] || (z[p] > 0.0f && !near(a, i, j)) || (a[p] > 0.0f && !near(z, i, j));
+        }
+      }
+    }
+    for (size_t p = 0; p < e.size(); ++p) {
+      e[p] += edge[p];
+      v[p] += violation[p];
+    }
+  }
+  std::vector<float> mask(e.size(), 1.0f);
+  for (size_t p = 0; p < e.size(); ++p) {
+    if (e[p] == 0 || e[p] < o.min_count) continue;
+    const double rate = static_cast<double>(v[p]) / static_cast<double>(e[p]);
+    const double m = 1.0 - (rate - o.rate_lo) / (o.rate_hi - o.rate_lo);
+    mask[p] = static_cast<float>(std::clamp(m, static_cast<double>(o.min_value), 1.0));
+  }
+  return mask;
+}
+
+TEST(StaticMask, CountsAreDesignsFormulaAtEveryReferenceRadius) {
+  // Sprites that move, and some that appear from (or vanish into) a frame without any edge:
+  // then every edge of the other frame is a violation at every r, r >= max(H, W) included.
+  std::mt19937 rng(3);
+  for (const auto& [h, w] : {std::pair<int64_t, int64_t>{12, 12}, {9, 17}, {40, 7}}) {
+    const int64_t batch = 10, channels = 2, plane = h * w;
+    std::vector<float> prev(static_cast<size_t>(batch * channels * plane), -1.0f), next(prev);
+    for (int64_t b = 0; b < batch; ++b) {
+      for (int64_t c = 0; c < channels; ++c) {
+        float* p = prev.data() + (b * channels + c) * plane;
+        float* q = next.data() + (b * channels + c) * plane;
+        const int64_t kind = static_cast<int64_t>(rng() % 4);  // 0: appears, 1: vanishes
+        const int64_t i0 = rng() % h, j0 = rng() % w, dy = rng() % 5, dx = rng() % 3;
+        for (int64_t i = i0; i < std::min(h, i0 + 3); ++i) {
+          for (int64_t j = j0; j < std::min(w, j0 + 4); ++j) {
+            if (kind != 0) p[i * w + j] = 1.0f;
+            if (kind != 1 && i + dy < h && j + dx < w) q[(i + dy) * w + j + dx] = 1.0f;
+          }
+        }
+      }
+    }
+    const lol::Shape shape{batch, channels, h, w, lol::Layout::nchw};
+    const int32_t full = static_cast<int32_t>(std::max(h, w));
+    for (int32_t r_ref : {-1, 0, 1, 2, full - 1, full, full + 5}) {
+      for (float quantile : {0.5f, 1.0f}) {
+        lol::MaskOptions o;
+        o.reference_radius = r_ref;
+        o.reference_quantile = quantile;
+        o.min_count = 1;
+        lol::MaskEstimator estimator(o, h, w);
+        estimator.add({}, shape, prev.data(), next.data());
+        int32_t used = -1;
+        const std::vector<float> mask = estimator.finalize(&used);
+        if (r_ref >= 0) {
+          EXPECT_EQ(used, r_ref);
+        }
+        EXPECT_EQ(mask, MaskByHand(o, batch, channels, h, w, prev, next, used))
+            << h << " x " << w << ", r_ref " << r_ref << " (used " << used << "), quantile "
+            << quantile;
+      }
+    }
+  }
+}
+
 TEST(StaticMask, BadArgumentsThrow) {
   lol::MaskOptions o;
   o.rate_lo = 0.5f;
