@@ -190,19 +190,24 @@ int64_t CountSentinels(const float* data, int64_t count) {
   return found;
 }
 
-// Leaves a non-empty message in lol_last_error(), so that clearing it can be seen.
+// The message FailOnce() leaves in lol_last_error().
+constexpr const char* kFailOnceMessage = "lol_dilate: shape is null";
+
+// Leaves a known message in lol_last_error(): a success must leave it as it is (DESIGN.md: the
+// message of the thread's last failure).
 void FailOnce() {
   ASSERT_EQ(lol_dilate(nullptr, nullptr, 0, nullptr), LOL_ERR_INVALID_ARGUMENT);
-  ASSERT_STRNE(lol_last_error(), "");
+  ASSERT_STREQ(lol_last_error(), kFailOnceMessage);
 }
 
-// Expects LOL_OK, an empty message, unchanged inputs and every output that was passed written.
+// Expects LOL_OK, the last failure's message kept, unchanged inputs and every output that was
+// passed written.
 void ExpectOk(const Api& api, const Args& args) {
   FailOnce();
   const std::vector<uint32_t> before = args.InputBits();
   const int status = api.call(args);
   EXPECT_EQ(status, LOL_OK) << lol_status_string(status) << ": " << lol_last_error();
-  EXPECT_STREQ(lol_last_error(), "");
+  EXPECT_STREQ(lol_last_error(), kFailOnceMessage) << "a success leaves the message";
   EXPECT_EQ(CountChanged(before, args.InputBits()), 0) << "an input was written";
   struct Output {
     const char* name;
@@ -853,7 +858,7 @@ TEST(CApiLastError, MessageIsThreadLocal) {
   EXPECT_EQ(status, LOL_ERR_SHAPE);
   EXPECT_EQ(theirs.rfind("lol_dilate: shape.height = 0", 0), 0u) << theirs;
   EXPECT_EQ(ok_status, LOL_OK);
-  EXPECT_EQ(after_success, "");
+  EXPECT_EQ(after_success, theirs) << "a success leaves the last failure's message";
   EXPECT_EQ(std::string(lol_last_error()), mine) << "another thread changed this one's message";
 }
 

@@ -76,15 +76,17 @@ void ExpectFailure(int got, int status, const std::vector<std::string>& needles,
   }
 }
 
+// The message FailOnce() leaves in lol_last_error().
+constexpr const char* kFailOnceMessage = "lol_radius_histogram_create: out is null";
+
 void ExpectOk(int got) {
   EXPECT_EQ(got, LOL_OK) << lol_status_string(got) << ": " << lol_last_error();
-  EXPECT_STREQ(lol_last_error(), "") << "success must clear the message";
 }
 
-// Leaves a non-empty message in lol_last_error(), so that clearing it can be seen.
+// Leaves a known message in lol_last_error(): a success must leave it as it is.
 void FailOnce() {
   ASSERT_EQ(lol_radius_histogram_create(nullptr), LOL_ERR_INVALID_ARGUMENT);
-  ASSERT_STRNE(lol_last_error(), "");
+  ASSERT_STREQ(lol_last_error(), kFailOnceMessage);
 }
 
 // (B, C, H, W) tensors filled with values in [-1, 1] in the given layout, one plane at a time:
@@ -222,6 +224,7 @@ void RunRadiusCases(const std::vector<RadiusCase>& cases) {
       EXPECT_EQ(args.InputBits(), before) << "an input was written";
       if (c.status == LOL_OK) {
         ExpectOk(got);
+        EXPECT_STREQ(lol_last_error(), kFailOnceMessage) << "a success leaves the message";
         const int32_t cap = args.radius_options.max_radius >= 0 ? args.radius_options.max_radius
                                                                 : static_cast<int32_t>(kWidth);
         for (int64_t b = 0; b < kBatch; ++b) {
@@ -843,6 +846,7 @@ TEST(CEstimatorsMaskCreate, GoodArgumentsAtTheirLimits) {
       lol_mask_estimator* e = SentinelPointer<lol_mask_estimator>();
       FailOnce();
       ExpectOk(lol_mask_estimator_create(&o, h, w, &e));
+      EXPECT_STREQ(lol_last_error(), kFailOnceMessage) << "a success leaves the message";
       ASSERT_NE(e, SentinelPointer<lol_mask_estimator>());
       ASSERT_NE(e, nullptr);
       // A fresh estimator: M = 1 everywhere.
@@ -1220,6 +1224,7 @@ TEST(CEstimatorsMaskLoad, GoodBufferRoundTripsBitwise) {
     lol_mask_estimator* out = SentinelPointer<lol_mask_estimator>();
     FailOnce();
     ExpectOk(lol_mask_estimator_load(exact.data(), exact.size(), &out));
+    EXPECT_STREQ(lol_last_error(), kFailOnceMessage) << "a success leaves the message";
     ASSERT_NE(out, SentinelPointer<lol_mask_estimator>());
     ASSERT_NE(out, nullptr);
     const Estimator loaded(out);

@@ -36,13 +36,13 @@ int set_error(lol::Status status, std::initializer_list<const char*> parts) noex
   return static_cast<int>(status);
 }
 
-// Runs body(), mapping each failure to its status. Clears the message on success. Nothing here
-// allocates, so an out-of-memory failure is reported as one (never std::terminate).
+// Runs body(), mapping each failure to its status. A success leaves the message alone: it is the
+// last failure's (DESIGN.md). Nothing here allocates, so an out-of-memory failure is reported as
+// one (never std::terminate).
 template <class Body>
 int guarded(const char* api, Body&& body) noexcept {
   try {
     body();
-    last_error[0] = '\0';
     return LOL_OK;
   } catch (const lol::Error& e) {
     // Errors raised inside the C++ API name their C++ entry point ("lol::MaskEstimator::add: ");

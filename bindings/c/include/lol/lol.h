@@ -66,8 +66,8 @@ extern "C" {
 /* A short English name of a status ("ok", "invalid argument", ...); "unknown status" otherwise. */
 LOL_API const char* lol_status_string(int status);
 
-/* The message of this thread's last failed call ("" if none failed yet). Valid until the
- * next lol call on this thread. */
+/* The message of this thread's last failed call ("" if none failed yet); a successful call
+ * leaves it as it is. Valid until the next failed lol call on this thread. */
 LOL_API const char* lol_last_error(void);
 
 /* "MAJOR.MINOR.PATCH" of the library that is linked. */
