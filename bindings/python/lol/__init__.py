@@ -53,6 +53,27 @@ _OPTION_NAMES = ("value_lo", "value_hi", "gradient_operator", "edge_threshold", 
                  "sigma_gate", "lam", "reduction", "num_threads", "check_finite")
 
 
+def _integer(value, name, bits=32):
+    """value as a Python int if it is an integer (not a bool) that fits a signed `bits`-bit C
+    field, else TypeError/ValueError naming it: ctypes and numpy would wrap it silently."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an int, not {type(value).__name__}")
+    value = int(value)
+    if not -2**(bits - 1) <= value < 2**(bits - 1):
+        raise ValueError(f"{name} = {value} does not fit in int{bits}")
+    return value
+
+
+def _integers(values, name):
+    """A 1-d array of integers as a contiguous int32 array, or TypeError/ValueError naming it."""
+    array = np.atleast_1d(np.asarray(values))
+    if array.dtype.kind not in "iu":
+        raise TypeError(f"{name} must hold integers, not {array.dtype}")
+    if array.size and (array.min() < -2**31 or array.max() >= 2**31):
+        raise ValueError(f"{name} entries must fit in int32 (found {array.min()} .. {array.max()})")
+    return np.ascontiguousarray(array, dtype=np.int32)
+
+
 def _options(**kwargs):
     o = _library.Options()
     _lib.lol_options_default(ctypes.byref(o))
@@ -68,9 +89,7 @@ def _options(**kwargs):
                 raise ValueError(f"reduction must be 'mean' or 'sum', not {value!r}")
             o.reduction = _REDUCTIONS[value]
         elif name in ("num_threads",):
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                raise TypeError(f"num_threads must be an int, not {type(value).__name__}")
-            o.num_threads = int(value)
+            o.num_threads = _integer(value, "num_threads")
         elif name == "check_finite":
             o.check_finite = 1 if bool(value) else 0
         else:
@@ -114,6 +133,8 @@ def _per_sample(value, batch, name, integer):
     if isinstance(value, numbers.Number) and not isinstance(value, bool):
         if integer and not isinstance(value, numbers.Integral):
             raise TypeError(f"{name} must be an int or an integer array, not {value!r}")
+        if integer:
+            value = _integer(value, name)
         return np.full(batch, value, dtype=np.int32 if integer else np.float32)
     array = np.asarray(value)
     if integer and array.dtype.kind not in "iu":
@@ -123,9 +144,9 @@ def _per_sample(value, batch, name, integer):
     if array.shape != (batch,):
         raise ValueError(f"{name} must have shape ({batch},) (one entry per sample), not "
                          f"{tuple(array.shape)}")
-    if integer and array.size and (array.min() < -2**31 or array.max() >= 2**31):
-        raise ValueError(f"{name} entries must fit in int32")
-    return np.ascontiguousarray(array, dtype=np.int32 if integer else np.float32)
+    if integer:
+        return _integers(array, name)
+    return np.ascontiguousarray(array, dtype=np.float32)
 
 
 def _mask(mask, height, width):
@@ -170,11 +191,10 @@ def edges(x, layout="nchw", **options):
 def dilate(a, radius, layout="nchw"):
     """Dilate_radius(a), shaped like a."""
     a = _frames(a, "a")
-    if isinstance(radius, bool) or not isinstance(radius, numbers.Integral):
-        raise TypeError(f"radius must be an int, not {type(radius).__name__}")
+    radius = _integer(radius, "radius")
     shape = _shape(a, layout)
     out = np.empty_like(a)
-    _check(_lib.lol_dilate(ctypes.byref(shape), _fp(a), int(radius), _fp(out)))
+    _check(_lib.lol_dilate(ctypes.byref(shape), _fp(a), radius, _fp(out)))
     return out
 
 
@@ -184,7 +204,7 @@ def _radius_options(quantile=1.0, mask_threshold=0.5, symmetric=False, max_radiu
     o.quantile = float(quantile)
     o.mask_threshold = float(mask_threshold)
     o.symmetric = 1 if symmetric else 0
-    o.max_radius = int(max_radius)
+    o.max_radius = _integer(max_radius, "max_radius")
     return o
 
 
@@ -295,7 +315,7 @@ class RadiusHistogram:
             self._handle = None
 
     def add(self, radii):
-        radii = np.ascontiguousarray(np.atleast_1d(radii), dtype=np.int32)
+        radii = _integers(radii, "radii")
         _check(_lib.lol_radius_histogram_add(self._handle, _ip(radii), radii.size))
 
     def merge(self, other):
@@ -319,7 +339,7 @@ class MaskEstimator:
     rate_hi, min_value, min_count."""
 
     def __init__(self, height, width, _handle=None, **mask_options):
-        self.height, self.width = int(height), int(width)
+        self.height, self.width = _integer(height, "height", 64), _integer(width, "width", 64)
         if _handle is not None:
             self._handle = _handle
             return
@@ -328,6 +348,10 @@ class MaskEstimator:
         for name, value in mask_options.items():
             if not hasattr(o, name) or name == "struct_size":
                 raise TypeError(f"unknown mask option {name!r}")
+            if name in ("reference_radius", "min_count"):
+                value = _integer(value, name, 64 if name == "min_count" else 32)
+            elif isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise TypeError(f"{name} must be a number, not {type(value).__name__}")
             setattr(o, name, value)
         handle = ctypes.c_void_p()
         _check(_lib.lol_mask_estimator_create(ctypes.byref(o), self.height, self.width,

@@ -4,8 +4,9 @@
     L = lol.torch.locality_loss(pred, prev, radius, sigma=sigma, mask=mask)   # 0-dim tensor
     (edm_loss + L).backward()                                                 # dL/dpred flows
 
-Inputs are float32 CPU tensors (B, C, H, W) (``layout="nhwc"`` for channels-last data);
-non-contiguous ones are made contiguous. ``radius`` is an int or a per-sample integer tensor,
+Inputs are float32 CPU tensors shaped (B, C, H, W), or (B, H, W, C) with ``layout="nhwc"``;
+non-contiguous ones are made contiguous. A ``torch.channels_last`` tensor keeps its (B, C, H, W)
+shape: pass it with the default layout (``layout="nhwc"`` refuses it). ``radius`` is an int or a per-sample integer tensor,
 ``sigma`` a float or a per-sample tensor (the noise level of each sample, for the gate), ``mask``
 an (H, W) tensor in [0, 1]. Options are DESIGN.md's names (``lam`` for lambda). The library
 computes the value and the gradient in one call; backward returns that gradient times the
@@ -49,9 +50,22 @@ def _per_sample(value, name):
     return value
 
 
+def _refuse_channels_last_as_nhwc(tensor, name, layout):
+    """layout="nhwc" reads the dimensions as (B, H, W, C): a channels_last tensor, whose shape is
+    still (B, C, H, W), would be read as the wrong planes without any error."""
+    if (layout == "nhwc" and isinstance(tensor, torch.Tensor) and tensor.dim() == 4
+            and not tensor.is_contiguous()
+            and tensor.is_contiguous(memory_format=torch.channels_last)):
+        raise ValueError(f"{name} is a channels_last tensor of shape {tuple(tensor.shape)}, which "
+                         f"is (B, C, H, W); layout='nhwc' means a tensor shaped (B, H, W, C): "
+                         f"pass channels_last tensors with the default layout='nchw'")
+
+
 class _LocalityLoss(torch.autograd.Function):
     @staticmethod
     def forward(ctx, pred, prev, radius, sigma, mask, layout, options):
+        _refuse_channels_last_as_nhwc(pred, "pred", layout)
+        _refuse_channels_last_as_nhwc(prev, "prev", layout)
         p = _frames(pred, "pred")
         q = _frames(prev, "prev")
         m = None if mask is None else _frames(mask, "mask", ndim=2)
@@ -104,6 +118,8 @@ def _new_radii(batch):
 def light_cone_radius(prev, next, mask=None, layout="nchw", quantile=1.0, mask_threshold=0.5,
                       symmetric=False, max_radius=-1, **options):
     """r_t per transition, as an int32 tensor of B entries."""
+    _refuse_channels_last_as_nhwc(prev, "prev", layout)
+    _refuse_channels_last_as_nhwc(next, "next", layout)
     p = _contiguous(prev, "prev")
     n = _contiguous(next, "next")
     m = None if mask is None else _contiguous(mask, "mask", ndim=2)

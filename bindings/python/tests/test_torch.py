@@ -209,6 +209,57 @@ def test_bad_inputs_raise_errors_that_name_the_argument():
         lol.torch.locality_loss(pred, nan, 1)
 
 
+def test_integers_that_do_not_fit_their_c_field_are_refused_not_wrapped():
+    pred = torch.zeros(1, 1, 8, 8)
+    prev = torch.zeros(1, 1, 8, 8)
+    a = np.zeros((1, 1, 3, 3), np.float32)
+    # ctypes and numpy would turn 2**32 + 1 into 1 and -2**32 + 1 into 1 without a word.
+    with pytest.raises(ValueError, match=r"radius = 4294967297 does not fit in int32"):
+        lol.torch.locality_loss(pred, prev, 2**32 + 1)
+    with pytest.raises(ValueError, match=r"radius = 2147483648 does not fit in int32"):
+        lol.loss(pred.numpy(), prev.numpy(), 2**31)
+    with pytest.raises(ValueError, match=r"radius = -4294967295 does not fit in int32"):
+        lol.dilate(a, -2**32 + 1)
+    with pytest.raises(ValueError, match=r"num_threads = -4294967295 does not fit"):
+        lol.torch.locality_loss(pred, prev, 1, num_threads=-2**32 + 1)
+    with pytest.raises(ValueError, match=r"max_radius = 4294967296 does not fit"):
+        lol.torch.light_cone_radius(prev, prev, max_radius=2**32)
+    with pytest.raises(ValueError, match=r"reference_radius = 4294967299 does not fit"):
+        lol.MaskEstimator(8, 8, reference_radius=2**32 + 3)
+    with pytest.raises(ValueError, match=r"min_count = 18446744073709551621 does not fit in int64"):
+        lol.MaskEstimator(8, 8, min_count=2**64 + 5)
+    with pytest.raises(TypeError, match="height must be an int"):
+        lol.MaskEstimator(8.9, 8)
+    histogram = lol.RadiusHistogram()
+    with pytest.raises(TypeError, match="radii must hold integers"):
+        histogram.add([1.7, 2.9])
+    with pytest.raises(ValueError, match="radii entries must fit in int32"):
+        histogram.add(np.array([2**32 + 5]))
+    assert histogram.total == 0
+    histogram.add(np.array([3, 5], np.int64))
+    assert histogram.total == 2 and histogram.quantile(1.0) == 5
+
+
+def test_a_channels_last_tensor_is_not_read_as_nhwc():
+    torch.manual_seed(0)
+    pred = torch.rand(2, 3, 12, 12) * 2 - 1
+    prev = torch.rand(2, 3, 12, 12) * 2 - 1
+    expected = lol.torch.locality_loss(pred, prev, 2, lam=1.0)
+    cl_pred = pred.to(memory_format=torch.channels_last)
+    cl_prev = prev.to(memory_format=torch.channels_last)
+    with pytest.raises(ValueError, match="pred is a channels_last tensor"):
+        lol.torch.locality_loss(cl_pred, cl_prev, 2, layout="nhwc", lam=1.0)
+    with pytest.raises(ValueError, match="prev is a channels_last tensor"):
+        lol.torch.light_cone_radius(cl_prev, cl_prev, layout="nhwc")
+    # With the default layout it is the same loss, bit for bit.
+    assert lol.torch.locality_loss(cl_pred, cl_prev, 2, lam=1.0).item() == expected.item()
+    # A tensor really shaped (B, H, W, C) is what layout="nhwc" reads.
+    nhwc = lol.torch.locality_loss(pred.permute(0, 2, 3, 1).contiguous(),
+                                   prev.permute(0, 2, 3, 1).contiguous(), 2, layout="nhwc",
+                                   lam=1.0)
+    assert nhwc.item() == expected.item()
+
+
 def test_estimators_from_python():
     generator = torch.Generator().manual_seed(5)
     prev = sprite_frames(generator, 6, 3, 20, 20, 0)
