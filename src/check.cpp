@@ -85,10 +85,12 @@ void check_options(const char* api, const Options& o) {
          "options.value_lo = " + show(o.value_lo) + ", options.value_hi = " + show(o.value_hi) +
              ": value_lo must be < value_hi");
   }
-  // The full-range step must stay a finite, normal float for 1/g_full to be meaningful.
+  // E squares the operator's responses in float: within these bounds the square of a full-range
+  // step (32 (hi - lo)^2 at most, Sobel) stays finite, and that of the default dead zone's edge
+  // (0.025 (hi - lo), central differences) a normal float, so E is the same for every range.
   const double range = static_cast<double>(o.value_hi) - static_cast<double>(o.value_lo);
-  require(range * 4.0 < std::numeric_limits<float>::max() && range >= 1e-30, api,
-          "options.value_hi - options.value_lo", range, "must be in [1e-30, 8e37]");
+  require(range >= 1e-16 && range <= 1e16, api, "options.value_hi - options.value_lo", range,
+          "must be in [1e-16, 1e16]");
   const auto op = static_cast<int32_t>(o.gradient_operator);
   require_int(op == 0 || op == 1, api, "options.gradient_operator", op,
               "must be 0 (Sobel) or 1 (central)");

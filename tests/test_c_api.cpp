@@ -629,6 +629,20 @@ std::vector<Case> OptionCases() {
        },
        LOL_ERR_INVALID_ARGUMENT,
        {"options.value_hi - options.value_lo"}},
+      {"value range too wide for E's squares",
+       [](Args& a) {
+         a.options.value_lo = 0.0f;
+         a.options.value_hi = 2e16f;
+       },
+       LOL_ERR_INVALID_ARGUMENT,
+       {"options.value_hi - options.value_lo = 2.00000005e+16", "must be in [1e-16, 1e16]"}},
+      {"value range too narrow for E's squares",
+       [](Args& a) {
+         a.options.value_lo = 0.0f;
+         a.options.value_hi = 1e-17f;
+       },
+       LOL_ERR_INVALID_ARGUMENT,
+       {"options.value_hi - options.value_lo = 9.99999984e-18", "must be in [1e-16, 1e16]"}},
       BadOption(&lol_options::gradient_operator, 2, "options->gradient_operator = 2"),
       BadOption(&lol_options::gradient_operator, -1, "options->gradient_operator = -1"),
       BadOption(&lol_options::edge_threshold, -0.1f, "options.edge_threshold = -0.100000001"),

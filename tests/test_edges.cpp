@@ -152,6 +152,53 @@ TEST(Edges, FullContrastStraightEdgeIsOne) {
   }
 }
 
+TEST(Edges, EveryAcceptedValueRangeGivesTheSameE) {
+  // Steps of several contrasts (one inside the dead zone), vertical and diagonal, in [0, R] for
+  // R = 2^k from the smallest accepted range to the largest: every value scales by a power of
+  // two, so E, and its gradient times R, must be the same bits as for R = 1. (The squares in E
+  // underflowed or overflowed at the old bounds, 1e-30 and 8e37: E = 0 or 1 for every edge.)
+  const int64_t h = 12, w = 20;
+  std::vector<float> unit(h * w);
+  for (int64_t i = 0; i < h; ++i) {
+    for (int64_t j = 0; j < w; ++j) {
+      const float contrast = j < 5 ? 1.0f : j < 10 ? 0.5f : j < 15 ? 0.2f : 0.04f;
+      unit[i * w + j] = (j % 5 >= 2) != (i + j < 12) ? contrast : 0.0f;
+    }
+  }
+  for (bool central : {false, true}) {
+    lol::Options o;
+    o.gradient_operator = central ? lol::GradientOperator::central : lol::GradientOperator::sobel;
+    o.value_lo = 0.0f;
+    const lol::Shape shape{1, 1, h, w, lol::Layout::nchw};
+    std::vector<float> e_unit(unit.size()), g_unit(unit.size()), ones(unit.size(), 1.0f);
+    o.value_hi = 1.0f;
+    lol::edges(o, shape, unit.data(), e_unit.data());
+    lol::edges_backward(o, shape, unit.data(), ones.data(), g_unit.data());
+    ASSERT_GT(std::count(e_unit.begin(), e_unit.end(), 1.0f), 0);
+    ASSERT_GT(std::count_if(e_unit.begin(), e_unit.end(), [](float v) { return v > 0 && v < 1; }),
+              0);
+    for (int k : {-53, -26, -8, 8, 26, 53}) {
+      const float range = std::ldexp(1.0f, k);
+      std::vector<float> x(unit.size()), e(unit.size()), g(unit.size());
+      for (size_t p = 0; p < x.size(); ++p)
+        x[p] = unit[p] * range;
+      o.value_hi = range;
+      lol::edges(o, shape, x.data(), e.data());
+      lol::edges_backward(o, shape, x.data(), ones.data(), g.data());
+      for (float& v : g)
+        v *= range;
+      EXPECT_EQ(e, e_unit) << "range 2^" << k << (central ? ", central" : ", Sobel");
+      EXPECT_EQ(g, g_unit) << "range 2^" << k << (central ? ", central" : ", Sobel");
+    }
+    for (int k : {-60, 60}) {
+      o.value_hi = std::ldexp(1.0f, k);
+      std::vector<float> x(unit.size()), e(unit.size(), -7.0f);
+      EXPECT_THROW(lol::edges(o, shape, x.data(), e.data()), lol::Error) << "range 2^" << k;
+      EXPECT_EQ(e, std::vector<float>(unit.size(), -7.0f)) << "nothing written";
+    }
+  }
+}
+
 TEST(Edges, RipplesUnderTheDeadZoneAreExactlyZero) {
   const int64_t h = 16, w = 19;
   std::vector<float> x(h * w);

@@ -32,7 +32,7 @@ enum class Reduction : int32_t {
 
 // The options of the boundary extractor and the loss, with DESIGN.md's defaults.
 struct Options {
-  float value_lo = -1.0f;  // the frames' value range [lo, hi]: lo < hi, both finite
+  float value_lo = -1.0f;  // the frames' value range [lo, hi]: hi - lo in [1e-16, 1e16]
   float value_hi = 1.0f;
   GradientOperator gradient_operator = GradientOperator::sobel;
   float edge_threshold = 0.05f;  // dead zone t in [0, 1)

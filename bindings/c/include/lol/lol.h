@@ -85,7 +85,7 @@ typedef struct lol_shape {
 
 typedef struct lol_options {
   uint32_t struct_size;     /* sizeof(lol_options); lets the struct grow without breaking callers */
-  float value_lo, value_hi; /* the frames' value range, lo < hi, both finite: -1, 1 */
+  float value_lo, value_hi; /* the frames' value range: -1, 1; hi - lo in [1e-16, 1e16] */
   int32_t gradient_operator; /* LOL_GRADIENT_SOBEL = 0 (default), LOL_GRADIENT_CENTRAL = 1 */
   float edge_threshold;      /* dead zone t in [0, 1): 0.05 */
   float cone_sharpness;      /* kappa in (0, 1]: 1.0 (the paper's formula) */
