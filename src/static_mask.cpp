@@ -167,29 +167,41 @@ MaskEstimator::~MaskEstimator() = default;
 MaskEstimator::MaskEstimator(MaskEstimator&&) noexcept = default;
 MaskEstimator& MaskEstimator::operator=(MaskEstimator&&) noexcept = default;
 MaskEstimator::MaskEstimator(const MaskEstimator& other)
-    : state_(std::make_unique<State>(*other.state_)) {}
+    : state_(other.state_ ? std::make_unique<State>(*other.state_) : nullptr) {}
 MaskEstimator& MaskEstimator::operator=(const MaskEstimator& other) {
-  if (this != &other) state_ = std::make_unique<State>(*other.state_);
+  if (this != &other) state_ = other.state_ ? std::make_unique<State>(*other.state_) : nullptr;
   return *this;
 }
 
+namespace {
+// A moved-from estimator holds no state: it may be assigned to or destroyed, any other use throws.
+template <class S>
+S& live(const std::unique_ptr<S>& state, const char* api, const char* which) {
+  if (!state) {
+    detail::fail(Status::invalid_argument, api,
+                 std::string(which) + " was moved from: assign an estimator to it first");
+  }
+  return *state;
+}
+}  // namespace
+
 int64_t MaskEstimator::height() const {
-  return state_->height;
+  return live(state_, "lol::MaskEstimator::height", "the estimator").height;
 }
 int64_t MaskEstimator::width() const {
-  return state_->width;
+  return live(state_, "lol::MaskEstimator::width", "the estimator").width;
 }
 int64_t MaskEstimator::transitions() const {
-  return state_->transitions;
+  return live(state_, "lol::MaskEstimator::transitions", "the estimator").transitions;
 }
 const MaskOptions& MaskEstimator::options() const {
-  return state_->options;
+  return live(state_, "lol::MaskEstimator::options", "the estimator").options;
 }
 
 void MaskEstimator::add(const Options& options, const Shape& shape, const float* prev,
                         const float* next) {
   constexpr const char* api = "lol::MaskEstimator::add";
-  State& s = *state_;
+  State& s = live(state_, api, "the estimator");
   detail::check_options(api, options);
   const int64_t count = detail::check_shape(api, shape);
   if (shape.height != s.height || shape.width != s.width) {
@@ -272,8 +284,8 @@ void MaskEstimator::add(const Options& options, const Shape& shape, const float*
 
 void MaskEstimator::merge(const MaskEstimator& other) {
   constexpr const char* api = "lol::MaskEstimator::merge";
-  State& s = *state_;
-  const State& o = *other.state_;
+  State& s = live(state_, api, "the estimator");
+  const State& o = live(other.state_, api, "other");
   if (this == &other)
     detail::fail(Status::invalid_argument, api, "cannot merge an estimator into itself");
   if (o.height != s.height || o.width != s.width) {
@@ -303,7 +315,7 @@ void MaskEstimator::merge(const MaskEstimator& other) {
 }
 
 std::vector<float> MaskEstimator::finalize(int32_t* reference_radius) const {
-  const State& s = *state_;
+  const State& s = live(state_, "lol::MaskEstimator::finalize", "the estimator");
   int32_t r = s.options.reference_radius;
   if (r < 0) {
     r = s.radii.quantile(s.options.reference_quantile);
@@ -336,7 +348,7 @@ std::vector<float> MaskEstimator::finalize(int32_t* reference_radius) const {
 }
 
 std::vector<uint8_t> MaskEstimator::save() const {
-  const State& s = *state_;
+  const State& s = live(state_, "lol::MaskEstimator::save", "the estimator");
   Writer out;
   const int32_t largest = s.radii.bins().empty() ? -1 : s.radii.bins().rbegin()->first;
   out.bytes.reserve(96 +

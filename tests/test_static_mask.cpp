@@ -330,4 +330,35 @@ TEST(StaticMask, BadArgumentsThrow) {
   }
   EXPECT_EQ(a.transitions(), 0);
 }
+
+TEST(StaticMask, AMovedFromEstimatorThrowsAndCanBeAssignedAgain) {
+  lol::MaskEstimator a({}, 8, 8);
+  lol::MaskEstimator b = std::move(a);
+  EXPECT_EQ(b.height(), 8);
+  std::vector<float> frames(3 * 64, 0.0f);
+  try {
+    (void)a.height();  // NOLINT(bugprone-use-after-move): what is tested
+    FAIL();
+  } catch (const lol::Error& err) {
+    EXPECT_EQ(err.status(), lol::Status::invalid_argument);
+    EXPECT_STREQ(err.what(),
+                 "lol::MaskEstimator::height: the estimator was moved from: assign an estimator "
+                 "to it first");
+  }
+  EXPECT_THROW((void)a.width(), lol::Error);
+  EXPECT_THROW((void)a.transitions(), lol::Error);
+  EXPECT_THROW((void)a.options(), lol::Error);
+  EXPECT_THROW(a.add({}, {1, 3, 8, 8, lol::Layout::nchw}, frames.data(), frames.data()),
+               lol::Error);
+  EXPECT_THROW(a.merge(b), lol::Error);
+  EXPECT_THROW(b.merge(a), lol::Error);
+  EXPECT_THROW(a.finalize(), lol::Error);
+  EXPECT_THROW(a.save(), lol::Error);
+  lol::MaskEstimator c(a);  // a copy of nothing is nothing
+  EXPECT_THROW((void)c.height(), lol::Error);
+  b.add({}, {1, 3, 8, 8, lol::Layout::nchw}, frames.data(), frames.data());
+  a = b;
+  EXPECT_EQ(a.transitions(), 1);
+  EXPECT_EQ(a.save(), b.save());
+}
 }  // namespace

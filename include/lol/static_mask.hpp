@@ -40,6 +40,7 @@ class LOL_API MaskEstimator {
  public:
   MaskEstimator(const MaskOptions& options, int64_t height, int64_t width);
   ~MaskEstimator();
+  // A moved-from estimator may be assigned to or destroyed; any other call throws lol::Error.
   MaskEstimator(MaskEstimator&&) noexcept;
   MaskEstimator& operator=(MaskEstimator&&) noexcept;
   MaskEstimator(const MaskEstimator&);
