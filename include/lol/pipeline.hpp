@@ -35,7 +35,7 @@ struct PipelineOptions {
 
 struct LightCones {
   std::vector<float> mask;                   // M, height * width (all ones when !use_mask)
-  int32_t reference_radius = 0;              // the r_ref the mask was estimated at
+  int32_t reference_radius = 0;              // the mask's r_ref (use_mask false: options.mask's)
   std::vector<std::vector<int32_t>> radius;  // r_t per episode: length - 1 entries each
   RadiusHistogram histogram;                 // of every r_t
   int32_t dataset_radius = 0;                // histogram.quantile(dataset_quantile)
