@@ -3,9 +3,12 @@
 // thread counts and repeated runs bitwise identical.
 #include <gtest/gtest.h>
 
+#include <lol/edges.hpp>
 #include <lol/error.hpp>
 #include <lol/loss.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -370,6 +373,102 @@ TEST(Loss, GradientStaysFiniteDownToTheSmallestKappa) {
               << "kappa " << kappa << " r " << r << " element " << q << ": " << tiny.grad[q];
           ASSERT_EQ(tiny.grad[q], normal.grad[q])
               << "kappa " << kappa << " r " << r << " element " << q;
+        }
+      }
+    }
+  }
+}
+
+// The loss's gradient on frames full of exact ties (crisp sprites, whose edges are E = 1 on whole
+// runs of pixels; two-level noise), against one built from the library's own float E: each
+// window's arg-max searched pixel by pixel, ties to the smallest (row, column), the seeds summed
+// in double, then lol::edges_backward. The double-precision reference (LossVsReference) cannot
+// be used here: near-ties in double are not those in float. A seed routed to the wrong pixel of a
+// tie moves a whole seed (the size of the gradient's largest entries), not a rounding error.
+TEST(Loss, GradientRoutesEveryTieToTheFirstArgMax) {
+  std::mt19937 rng(5);
+  struct Frames {
+    int64_t b, c, h, w;
+  };
+  for (const Frames f : {Frames{2, 3, 40, 40}, Frames{1, 2, 21, 37}, Frames{1, 2, 17, 5}}) {
+    for (int32_t r : {0, 1, 2, 3, 4, 7, 8, 13, 1000}) {
+      for (int kind = 0; kind < 3; ++kind) {
+        SCOPED_TRACE(std::to_string(f.h) + " x " + std::to_string(f.w) + ", r " +
+                     std::to_string(r) + ", frames " + std::to_string(kind));
+        const int64_t n = f.h * f.w, planes = f.b * f.c, count = planes * n;
+        std::vector<double> pred(static_cast<size_t>(count)), prev(pred.size());
+        for (int64_t b = 0; b < f.b; ++b) {
+          const auto sprites = ref::random_sprites(rng, 5, f.c, f.h, f.w);
+          ref::draw_sprites(sprites, f.c, f.h, f.w, 0, 0, 0.0, 0.0, rng, prev.data() + b * f.c * n);
+          ref::draw_sprites(sprites, f.c, f.h, f.w, static_cast<int64_t>(rng() % 5) - 2,
+                            static_cast<int64_t>(rng() % 5) - 2, 0.0, 0.0, rng,
+                            pred.data() + b * f.c * n);
+        }
+        if (kind == 1) {  // two levels: many equal E, many equal window maxima
+          for (double& v : pred)
+            v = rng() % 3 == 0 ? 1.0 : -1.0;
+        } else if (kind == 2) {  // vanish seeds nearly everywhere (the gather, not the scatter)
+          for (double& v : prev)
+            v = rng() % 2 ? 1.0 : -1.0;
+          for (double& v : pred)
+            v = rng() % 2 ? 0.25 : 0.0;
+        }
+        const std::vector<float> x_pred = ref::to_float(pred), x_prev = ref::to_float(prev);
+        std::vector<float> mask(static_cast<size_t>(n));
+        for (float& m : mask)
+          m = rng() % 4 == 0 ? 0.0f : (rng() % 2 ? 1.0f : 0.5f);
+        for (const float kappa : {1.0f, 0.01f}) {
+          lol::Options o;
+          o.cone_sharpness = kappa;
+          const lol::Shape shape{f.b, f.c, f.h, f.w, lol::Layout::nchw};
+          const std::vector<int32_t> radius(static_cast<size_t>(f.b), r);
+          const float* m = kappa < 1.0f ? mask.data() : nullptr;
+          std::vector<float> grad(pred.size()), e_pred(pred.size()), e_prev(pred.size());
+          lol::loss(o, shape, {x_pred.data(), x_prev.data(), m, radius.data(), nullptr},
+                    {nullptr, nullptr, grad.data()});
+          lol::edges(o, shape, x_pred.data(), e_pred.data());
+          lol::edges(o, shape, x_prev.data(), e_prev.data());
+          const double norm = 1.0 / static_cast<double>(f.c * n);  // reduction mean
+          const double scale = o.lambda / static_cast<double>(f.b) * norm;
+          std::vector<float> grad_e(pred.size());
+          for (int64_t plane = 0; plane < planes; ++plane) {
+            const float* ep = e_pred.data() + plane * n;
+            const float* eq = e_prev.data() + plane * n;
+            std::vector<double> g(static_cast<size_t>(n), 0.0);
+            for (int64_t i = 0; i < f.h; ++i) {
+              for (int64_t j = 0; j < f.w; ++j) {
+                const int64_t p = i * f.w + j;
+                int64_t arg_pred = -1;
+                float d_prev = 0.0f;
+                for (int64_t y = std::max<int64_t>(0, i - r);
+                     y <= std::min<int64_t>(f.h - 1, i + r); ++y) {
+                  for (int64_t x = std::max<int64_t>(0, j - r);
+                       x <= std::min<int64_t>(f.w - 1, j + r); ++x) {
+                    const int64_t q = y * f.w + x;
+                    if (arg_pred < 0 || ep[q] > ep[arg_pred]) arg_pred = q;  // first maximum
+                    d_prev = std::max(d_prev, eq[q]);
+                  }
+                }
+                // P and the seed in float, as the kernel makes them; their sums in double.
+                const float weight = m ? m[p] : 1.0f;
+                g[p] += weight * (1.0f - std::min(d_prev / kappa, 1.0f));
+                if (ep[arg_pred] / kappa < 1.0f) g[arg_pred] -= eq[p] * weight / kappa;
+              }
+            }
+            for (int64_t p = 0; p < n; ++p)
+              grad_e[plane * n + p] = static_cast<float>(g[p] * scale);
+          }
+          std::vector<float> expected(pred.size());
+          lol::edges_backward(o, shape, x_pred.data(), grad_e.data(), expected.data());
+          float largest = 0.0f;
+          for (float v : expected)
+            largest = std::max(largest, std::fabs(v));
+          if (kappa == 1.0f) {
+            ASSERT_GT(largest, 0.0f);  // (a sharp cone may leave no pixel on E's ramp)
+          }
+          for (size_t q = 0; q < grad.size(); ++q) {
+            ASSERT_NEAR(grad[q], expected[q], 1e-4f * largest) << "kappa " << kappa << " at " << q;
+          }
         }
       }
     }
