@@ -6,7 +6,9 @@
 
 Inputs are float32 CPU tensors shaped (B, C, H, W), or (B, H, W, C) with ``layout="nhwc"``;
 non-contiguous ones are made contiguous. A ``torch.channels_last`` tensor keeps its (B, C, H, W)
-shape: pass it with the default layout (``layout="nhwc"`` refuses it). ``radius`` is an int or a per-sample integer tensor,
+shape: pass it with the default layout (``layout="nhwc"`` refuses it). When pred and prev are
+both channels_last, the library reads their memory as NHWC without a copy, and the gradient is
+channels_last too (the same values, bit for bit). ``radius`` is an int or a per-sample integer tensor,
 ``sigma`` a float or a per-sample tensor (the noise level of each sample, for the gate), ``mask``
 an (H, W) tensor in [0, 1]. Options are DESIGN.md's names (``lam`` for lambda). The library
 computes the value and the gradient in one call; backward returns that gradient times the
@@ -61,19 +63,32 @@ def _refuse_channels_last_as_nhwc(tensor, name, layout):
                          f"pass channels_last tensors with the default layout='nchw'")
 
 
+def _channels_last(tensor):
+    """A 4-d tensor whose memory is NHWC but not NCHW (a torch.channels_last one)."""
+    return (isinstance(tensor, torch.Tensor) and tensor.dim() == 4 and not tensor.is_contiguous()
+            and tensor.is_contiguous(memory_format=torch.channels_last))
+
+
 class _LocalityLoss(torch.autograd.Function):
     @staticmethod
     def forward(ctx, pred, prev, radius, sigma, mask, layout, options):
         _refuse_channels_last_as_nhwc(pred, "pred", layout)
         _refuse_channels_last_as_nhwc(prev, "prev", layout)
-        p = _frames(pred, "pred")
-        q = _frames(prev, "prev")
+        # Both channels_last: their (B, H, W, C) views are contiguous, read as NHWC, no copy.
+        nhwc_views = layout == "nchw" and _channels_last(pred) and _channels_last(prev)
+        if nhwc_views:
+            pred_in, prev_in, layout = pred.permute(0, 2, 3, 1), prev.permute(0, 2, 3, 1), "nhwc"
+        else:
+            pred_in, prev_in = pred, prev
+        p = _frames(pred_in, "pred")
+        q = _frames(prev_in, "prev")
         m = None if mask is None else _frames(mask, "mask", ndim=2)
         value, _, _, grad = _lol.loss(p, q, _per_sample(radius, "radius"),
                                       sigma=None if sigma is None else _per_sample(sigma, "sigma"),
                                       mask=m, layout=layout, grad=pred.requires_grad, **options)
         if grad is not None:
-            ctx.save_for_backward(torch.from_numpy(grad))
+            grad = torch.from_numpy(grad)
+            ctx.save_for_backward(grad.permute(0, 3, 1, 2) if nhwc_views else grad)
         ctx.has_grad = grad is not None
         return pred.new_tensor(value)
 

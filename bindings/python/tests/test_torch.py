@@ -251,8 +251,20 @@ def test_a_channels_last_tensor_is_not_read_as_nhwc():
         lol.torch.locality_loss(cl_pred, cl_prev, 2, layout="nhwc", lam=1.0)
     with pytest.raises(ValueError, match="prev is a channels_last tensor"):
         lol.torch.light_cone_radius(cl_prev, cl_prev, layout="nhwc")
-    # With the default layout it is the same loss, bit for bit.
-    assert lol.torch.locality_loss(cl_pred, cl_prev, 2, lam=1.0).item() == expected.item()
+    # With the default layout it is the same loss and gradient, bit for bit (read as NHWC without
+    # a copy; the gradient is channels_last too).
+    leaf = pred.clone().requires_grad_(True)
+    lol.torch.locality_loss(leaf, prev, 2, lam=1.0).backward()
+    cl_leaf = cl_pred.clone().requires_grad_(True)
+    value = lol.torch.locality_loss(cl_leaf, cl_prev, 2, lam=1.0)
+    assert value.item() == expected.item()
+    value.backward()
+    assert cl_leaf.grad.is_contiguous(memory_format=torch.channels_last)
+    assert torch.equal(cl_leaf.grad, leaf.grad)
+    # One channels_last, one not: the copy, the same numbers.
+    mixed = pred.clone().requires_grad_(True)
+    lol.torch.locality_loss(mixed, cl_prev, 2, lam=1.0).backward()
+    assert torch.equal(mixed.grad, leaf.grad)
     # A tensor really shaped (B, H, W, C) is what layout="nhwc" reads.
     nhwc = lol.torch.locality_loss(pred.permute(0, 2, 3, 1).contiguous(),
                                    prev.permute(0, 2, 3, 1).contiguous(), 2, layout="nhwc",
