@@ -58,29 +58,25 @@ struct TileTranspose<16> {
 template <>
 struct TileTranspose<8> {
   static void run(const float* in, int64_t in_stride, float* out, int64_t out_stride) noexcept {
-    __m256 rows[8], pairs[8];
-    for (int i = 0; i < 8; ++i)
-      rows[i] = _mm256_loadu_ps(in + i * in_stride);
-    for (int i = 0; i < 4; ++i) {
-      pairs[2 * i] = _mm256_unpacklo_ps(rows[2 * i], rows[2 * i + 1]);
-      pairs[2 * i + 1] = _mm256_unpackhi_ps(rows[2 * i], rows[2 * i + 1]);
-    }
-    // quads[g][c], lane L: rows 4g .. 4g + 3 of column 4L + c.
-    __m256 quads[2][4];
-    for (int g = 0; g < 2; ++g) {
-      const __m256d lo = _mm256_castps_pd(pairs[4 * g]), hi = _mm256_castps_pd(pairs[4 * g + 1]);
-      const __m256d lo2 = _mm256_castps_pd(pairs[4 * g + 2]);
-      const __m256d hi2 = _mm256_castps_pd(pairs[4 * g + 3]);
-      quads[g][0] = _mm256_castpd_ps(_mm256_unpacklo_pd(lo, lo2));
-      quads[g][1] = _mm256_castpd_ps(_mm256_unpackhi_pd(lo, lo2));
-      quads[g][2] = _mm256_castpd_ps(_mm256_unpacklo_pd(hi, hi2));
-      quads[g][3] = _mm256_castpd_ps(_mm256_unpackhi_pd(hi, hi2));
-    }
-    for (int c = 0; c < 4; ++c) {
-      _mm256_storeu_ps(out + c * out_stride,
-                       _mm256_permute2f128_ps(quads[0][c], quads[1][c], 0x20));
-      _mm256_storeu_ps(out + (4 + c) * out_stride,
-                       _mm256_permute2f128_ps(quads[0][c], quads[1][c], 0x31));
+    // Each 256-bit register is loaded as two halves, row i's and row i + 4's, so that the 128-bit
+    // lanes never have to be exchanged: a 4 x 4 transpose inside each lane then gives whole
+    // output rows (lane 0: rows 0 .. 3, lane 1: rows 4 .. 7). 16 shuffles instead of 24.
+    for (int half = 0; half < 2; ++half) {
+      __m256 rows[4];
+      for (int i = 0; i < 4; ++i) {
+        const float* at = in + i * in_stride + 4 * half;
+        rows[i] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(at)),
+                                       _mm_loadu_ps(at + 4 * in_stride), 1);
+      }
+      const __m256 t0 = _mm256_unpacklo_ps(rows[0], rows[1]),
+                   t1 = _mm256_unpackhi_ps(rows[0], rows[1]);
+      const __m256 t2 = _mm256_unpacklo_ps(rows[2], rows[3]),
+                   t3 = _mm256_unpackhi_ps(rows[2], rows[3]);
+      float* o = out + 4 * half * out_stride;
+      _mm256_storeu_ps(o, _mm256_shuffle_ps(t0, t2, 0x44));
+      _mm256_storeu_ps(o + out_stride, _mm256_shuffle_ps(t0, t2, 0xEE));
+      _mm256_storeu_ps(o + 2 * out_stride, _mm256_shuffle_ps(t1, t3, 0x44));
+      _mm256_storeu_ps(o + 3 * out_stride, _mm256_shuffle_ps(t1, t3, 0xEE));
     }
   }
 };
