@@ -67,6 +67,8 @@ def _integer(value, name, bits=32):
 def _integers(values, name):
     """A 1-d array of integers as a contiguous int32 array, or TypeError/ValueError naming it."""
     array = np.atleast_1d(np.asarray(values))
+    if array.size == 0 and array.ndim == 1:
+        return np.empty(0, np.int32)  # [] is float64 to numpy: no values, nothing to refuse
     if array.dtype.kind not in "iu":
         raise TypeError(f"{name} must hold integers, not {array.dtype}")
     if array.size and (array.min() < -2**31 or array.max() >= 2**31):

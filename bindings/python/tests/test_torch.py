@@ -237,6 +237,7 @@ def test_integers_that_do_not_fit_their_c_field_are_refused_not_wrapped():
         histogram.add(np.array([2**32 + 5]))
     assert histogram.total == 0
     histogram.add(np.array([3, 5], np.int64))
+    histogram.add([])
     assert histogram.total == 2 and histogram.quantile(1.0) == 5
 
 
