@@ -8,10 +8,10 @@ Inputs are float32 CPU tensors shaped (B, C, H, W), or (B, H, W, C) with ``layou
 non-contiguous ones are made contiguous. A ``torch.channels_last`` tensor keeps its (B, C, H, W)
 shape: pass it with the default layout (``layout="nhwc"`` refuses it). When pred and prev are
 both channels_last, the library reads their memory as NHWC without a copy, and the gradient is
-channels_last too (the same values, bit for bit). ``radius`` is an int or a per-sample integer tensor,
-``sigma`` a float or a per-sample tensor (the noise level of each sample, for the gate), ``mask``
-an (H, W) tensor in [0, 1]. Options are DESIGN.md's names (``lam`` for lambda). The library
-computes the value and the gradient in one call; backward returns that gradient times the
+channels_last too (the same values, bit for bit). ``radius`` is an int or a per-sample integer
+tensor, ``sigma`` a float or a per-sample tensor (the noise level of each sample, for the gate),
+``mask`` an (H, W) tensor in [0, 1]. Options are DESIGN.md's names (``lam`` for lambda). The
+library computes the value and the gradient in one call; backward returns that gradient times the
 incoming one.
 
 With PyTorch on several threads, start Python with OMP_WAIT_POLICY=PASSIVE: PyTorch's OpenMP
@@ -52,21 +52,19 @@ def _per_sample(value, name):
     return value
 
 
-def _refuse_channels_last_as_nhwc(tensor, name, layout):
-    """layout="nhwc" reads the dimensions as (B, H, W, C): a channels_last tensor, whose shape is
-    still (B, C, H, W), would be read as the wrong planes without any error."""
-    if (layout == "nhwc" and isinstance(tensor, torch.Tensor) and tensor.dim() == 4
-            and not tensor.is_contiguous()
-            and tensor.is_contiguous(memory_format=torch.channels_last)):
-        raise ValueError(f"{name} is a channels_last tensor of shape {tuple(tensor.shape)}, which "
-                         f"is (B, C, H, W); layout='nhwc' means a tensor shaped (B, H, W, C): "
-                         f"pass channels_last tensors with the default layout='nchw'")
-
-
 def _channels_last(tensor):
     """A 4-d tensor whose memory is NHWC but not NCHW (a torch.channels_last one)."""
     return (isinstance(tensor, torch.Tensor) and tensor.dim() == 4 and not tensor.is_contiguous()
             and tensor.is_contiguous(memory_format=torch.channels_last))
+
+
+def _refuse_channels_last_as_nhwc(tensor, name, layout):
+    """layout="nhwc" reads the dimensions as (B, H, W, C): a channels_last tensor, whose shape is
+    still (B, C, H, W), would be read as the wrong planes without any error."""
+    if layout == "nhwc" and _channels_last(tensor):
+        raise ValueError(f"{name} is a channels_last tensor of shape {tuple(tensor.shape)}, which "
+                         f"is (B, C, H, W); layout='nhwc' means a tensor shaped (B, H, W, C): "
+                         f"pass channels_last tensors with the default layout='nchw'")
 
 
 class _LocalityLoss(torch.autograd.Function):
