@@ -6,7 +6,6 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <thread>
 #include <vector>
 
 #include <lol/lol.hpp>
