@@ -29,8 +29,16 @@ struct Planes {
     const float* src = tensor + offset(item);
     if (contiguous()) return src;
     const int64_t n = plane_size();
-    for (int64_t p = 0; p < n; ++p)
-      buffer[p] = src[p * channels];
+    switch (channels) {
+      case 3:
+        gather<3>(src, n, buffer);
+        break;
+      case 4:
+        gather<4>(src, n, buffer);
+        break;
+      default:
+        gather<0>(src, n, buffer);
+    }
     return buffer;
   }
 
@@ -42,8 +50,33 @@ struct Planes {
     if (contiguous()) return;
     float* dst = tensor + offset(item);
     const int64_t n = plane_size();
+    switch (channels) {
+      case 3:
+        scatter<3>(plane, n, dst);
+        break;
+      case 4:
+        scatter<4>(plane, n, dst);
+        break;
+      default:
+        scatter<0>(plane, n, dst);
+    }
+  }
+
+ private:
+  // The strided copies. Stride 0 means `channels`; a constant stride (RGB, RGBA frames) lets the
+  // compiler vectorise the gather: the loss on (32, 3, 64, 64) NHWC frames took 1.30-1.34x its
+  // NCHW time with the stride in a variable, 1.20-1.22x with it a constant (medians of 200).
+  template <int64_t Stride>
+  void gather(const float* src, int64_t n, float* plane) const {
+    const int64_t stride = Stride ? Stride : channels;
     for (int64_t p = 0; p < n; ++p)
-      dst[p * channels] = plane[p];
+      plane[p] = src[p * stride];
+  }
+  template <int64_t Stride>
+  void scatter(const float* plane, int64_t n, float* dst) const {
+    const int64_t stride = Stride ? Stride : channels;
+    for (int64_t p = 0; p < n; ++p)
+      dst[p * stride] = plane[p];
   }
 };
 
