@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "lol/types.hpp"
 
@@ -28,17 +29,7 @@ struct Planes {
   const float* read(const float* tensor, int64_t item, float* buffer) const {
     const float* src = tensor + offset(item);
     if (contiguous()) return src;
-    const int64_t n = plane_size();
-    switch (channels) {
-      case 3:
-        gather<3>(src, n, buffer);
-        break;
-      case 4:
-        gather<4>(src, n, buffer);
-        break;
-      default:
-        gather<0>(src, n, buffer);
-    }
+    with_stride([&](auto stride) { gather<decltype(stride)::value>(src, plane_size(), buffer); });
     return buffer;
   }
 
@@ -49,20 +40,22 @@ struct Planes {
   void write(const float* plane, float* tensor, int64_t item) const {
     if (contiguous()) return;
     float* dst = tensor + offset(item);
-    const int64_t n = plane_size();
-    switch (channels) {
-      case 3:
-        scatter<3>(plane, n, dst);
-        break;
-      case 4:
-        scatter<4>(plane, n, dst);
-        break;
-      default:
-        scatter<0>(plane, n, dst);
-    }
+    with_stride([&](auto stride) { scatter<decltype(stride)::value>(plane, plane_size(), dst); });
   }
 
  private:
+  // f(std::integral_constant<int64_t, S>) with S = channels for 3 and 4 channels, else S = 0.
+  template <class F>
+  void with_stride(F&& f) const {
+    switch (channels) {
+      case 3:
+        return f(std::integral_constant<int64_t, 3>{});
+      case 4:
+        return f(std::integral_constant<int64_t, 4>{});
+      default:
+        return f(std::integral_constant<int64_t, 0>{});
+    }
+  }
   // The strided copies. Stride 0 means `channels`; a constant stride (RGB, RGBA frames) lets the
   // compiler vectorise the gather: the loss on (32, 3, 64, 64) NHWC frames took 1.30-1.34x its
   // NCHW time with the stride in a variable, 1.20-1.22x with it a constant (medians of 200).
