@@ -381,7 +381,8 @@ TEST(Loss, GradientStaysFiniteDownToTheSmallestKappa) {
 
 // The loss's gradient on frames full of exact ties (crisp sprites, whose edges are E = 1 on whole
 // runs of pixels; two-level noise), against one built from the library's own float E: each
-// window's arg-max searched pixel by pixel, ties to the smallest (row, column), the seeds summed
+// window's arg-max searched pixel by pixel (ref::dilate_plane: ties to the smallest (row,
+// column)), the seeds summed
 // in double, then lol::edges_backward. The double-precision reference (LossVsReference) cannot
 // be used here: near-ties in double are not those in float. A seed routed to the wrong pixel of a
 // tie moves a whole seed (the size of the gradient's largest entries), not a rounding error.
@@ -432,27 +433,22 @@ TEST(Loss, GradientRoutesEveryTieToTheFirstArgMax) {
           const double scale = o.lambda / static_cast<double>(f.b) * norm;
           std::vector<float> grad_e(pred.size());
           for (int64_t plane = 0; plane < planes; ++plane) {
-            const float* ep = e_pred.data() + plane * n;
-            const float* eq = e_prev.data() + plane * n;
+            // float to double is exact: the same maxima, the same ties (ref: the first maximum).
+            const std::vector<double> ep(e_pred.begin() + plane * n,
+                                         e_pred.begin() + (plane + 1) * n);
+            const std::vector<double> eq(e_prev.begin() + plane * n,
+                                         e_prev.begin() + (plane + 1) * n);
+            std::vector<double> d_pred(ep.size()), d_prev(eq.size());
+            std::vector<int64_t> arg_pred(ep.size());
+            ref::dilate_plane(ep.data(), f.h, f.w, r, d_pred.data(), arg_pred.data());
+            ref::dilate_plane(eq.data(), f.h, f.w, r, d_prev.data(), nullptr);
             std::vector<double> g(static_cast<size_t>(n), 0.0);
-            for (int64_t i = 0; i < f.h; ++i) {
-              for (int64_t j = 0; j < f.w; ++j) {
-                const int64_t p = i * f.w + j;
-                int64_t arg_pred = -1;
-                float d_prev = 0.0f;
-                for (int64_t y = std::max<int64_t>(0, i - r);
-                     y <= std::min<int64_t>(f.h - 1, i + r); ++y) {
-                  for (int64_t x = std::max<int64_t>(0, j - r);
-                       x <= std::min<int64_t>(f.w - 1, j + r); ++x) {
-                    const int64_t q = y * f.w + x;
-                    if (arg_pred < 0 || ep[q] > ep[arg_pred]) arg_pred = q;  // first maximum
-                    d_prev = std::max(d_prev, eq[q]);
-                  }
-                }
-                // P and the seed in float, as the kernel makes them; their sums in double.
-                const float weight = m ? m[p] : 1.0f;
-                g[p] += weight * (1.0f - std::min(d_prev / kappa, 1.0f));
-                if (ep[arg_pred] / kappa < 1.0f) g[arg_pred] -= eq[p] * weight / kappa;
+            for (int64_t p = 0; p < n; ++p) {
+              // P and the seed in float, as the kernel makes them; their sums in double.
+              const float weight = m ? m[p] : 1.0f;
+              g[p] += weight * (1.0f - std::min(static_cast<float>(d_prev[p]) / kappa, 1.0f));
+              if (static_cast<float>(d_pred[p]) / kappa < 1.0f) {
+                g[arg_pred[p]] -= static_cast<float>(eq[p]) * weight / kappa;
               }
             }
             for (int64_t p = 0; p < n; ++p)

@@ -12,6 +12,7 @@
 #include <numeric>
 #include <random>
 
+#include "reference.hpp"
 #include "synthetic_game.hpp"
 
 namespace {
@@ -226,13 +227,13 @@ std::vector<float> MaskByHand(const lol::MaskOptions& o, int64_t batch, int64_t 
   std::vector<float> e_prev(prev.size()), e_next(next.size());
   lol::edges({}, shape, prev.data(), e_prev.data());
   lol::edges({}, shape, next.data(), e_next.data());
-  auto near = [&](const float* support, int64_t i, int64_t j) {
-    for (int64_t y = std::max<int64_t>(0, i - r); y <= std::min<int64_t>(h - 1, i + r); ++y) {
-      for (int64_t x = std::max<int64_t>(0, j - r); x <= std::min<int64_t>(w - 1, j + r); ++x) {
-        if (support[y * w + x] > 0.0f) return true;
-      }
-    }
-    return false;
+  // Dilate_r of a plane's support (ref::dilate_plane, a window searched pixel by pixel).
+  auto cone = [&](const float* e) {
+    std::vector<double> support(static_cast<size_t>(h * w)), dilated(support.size());
+    for (size_t p = 0; p < support.size(); ++p)
+      support[p] = e[p] > 0.0f ? 1.0 : 0.0;
+    ref::dilate_plane(support.data(), h, w, r, dilated.data(), nullptr);
+    return dilated;
   };
   std::vector<int64_t> e(static_cast<size_t>(h * w)), v(e.size());
   for (int64_t b = 0; b < batch; ++b) {
@@ -240,13 +241,11 @@ std::vector<float> MaskByHand(const lol::MaskOptions& o, int64_t batch, int64_t 
     for (int64_t c = 0; c < channels; ++c) {
       const float* a = e_prev.data() + (b * channels + c) * h * w;
       const float* z = e_next.data() + (b * channels + c) * h * w;
-      for (int64_t i = 0; i < h; ++i) {
-        for (int64_t j = 0; j < w; ++j) {
-          const int64_t p = i * w + j;
-          edge[p] = edge[p] || a[p] > 0.0f || z[p] > 0.0f;
-          violation[p] =
-              violation[p] || (z[p] > 0.0f && !near(a, i, j)) || (a[p] > 0.0f && !near(z, i, j));
-        }
+      const std::vector<double> cone_a = cone(a), cone_z = cone(z);
+      for (size_t p = 0; p < e.size(); ++p) {
+        edge[p] = edge[p] || a[p] > 0.0f || z[p] > 0.0f;
+        violation[p] =
+            violation[p] || (z[p] > 0.0f && cone_a[p] == 0.0) || (a[p] > 0.0f && cone_z[p] == 0.0);
       }
     }
     for (size_t p = 0; p < e.size(); ++p) {
