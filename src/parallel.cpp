@@ -58,15 +58,22 @@ bool spin_until(Ready ready) {
   }
 }
 
-// One job: items handed out by an atomic counter; each claimed item is done exactly once.
+// One job: each item is done exactly once. The caller (worker 0) takes items from the front,
+// 0, 1, 2, ..., and the helpers from the back, items - 1, items - 2, ...: each worker walks
+// through adjacent planes, as one thread does, rather than every other plane, and a plane keeps
+// its core from call to call. (Zen 3, the loss at (32, 3, 64, 64) on two threads: 0.92-1.0x of
+// the time with one counter for all.) A claim counts first: at most `items` claims succeed, so
+// the front's items 0 .. F - 1 and the back's items - B .. items - 1 never meet (F + B <= items),
+// and once every worker has failed a claim, F + B = items.
 struct Job {
   int64_t items = 0;
   const PlaneBody* body = nullptr;
-  std::atomic<int64_t> next{0};
+  std::atomic<int64_t> claimed{0};
+  std::atomic<int64_t> from_back{0};
 
   void work(int worker) {
-    for (int64_t item = next.fetch_add(1); item < items; item = next.fetch_add(1)) {
-      (*body)(item, worker);
+    for (int64_t front = 0; claimed.fetch_add(1) < items;) {
+      (*body)(worker == 0 ? front++ : items - 1 - from_back.fetch_add(1), worker);
     }
   }
 };

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <random>
@@ -265,6 +266,35 @@ TEST(Concurrency, EightThreadsGetTheSerialResultsBitForBit) {
   }
   lol_radius_histogram_destroy(shared_histogram);
   lol_mask_estimator_destroy(shared_estimator);
+}
+
+// The workers share the planes out from both ends (the caller from the front, the others from the
+// back): every plane must be done, once. E of a (planes, 1, 4, 5) batch whose planes differ, on
+// every worker count against one thread, the output starting as NaN: a plane left out stays NaN,
+// and one done twice is a data race that ThreadSanitizer reports. Plane counts around the worker
+// counts, where the two ends meet, and workers beyond this machine's cores (they get threads of
+// their own).
+TEST(Concurrency, EveryPlaneIsDoneOnceForEveryWorkerCount) {
+  for (const int64_t planes : {1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 33, 100}) {
+    const lol_shape shape{planes, 1, 4, 5, LOL_LAYOUT_NCHW};
+    std::vector<float> x(static_cast<size_t>(planes * 20));
+    for (size_t p = 0; p < x.size(); ++p)
+      x[p] = static_cast<float>((p * 7919) % 23) / 11.0f - 1.0f;
+    auto edges = [&](int32_t threads) {
+      lol_options options;
+      lol_options_default(&options);
+      options.num_threads = threads;
+      std::vector<float> e(x.size(), std::nanf(""));
+      EXPECT_EQ(lol_edges(&options, &shape, x.data(), e.data()), LOL_OK) << lol_last_error();
+      return e;
+    };
+    const std::vector<float> serial = edges(1);
+    for (const float v : serial)
+      ASSERT_FALSE(std::isnan(v));
+    for (const int32_t threads : {2, 3, 4, 8, 16})
+      EXPECT_TRUE(SameBits(edges(threads), serial))
+          << planes << " planes, " << threads << " threads";
+  }
 }
 
 }  // namespace
