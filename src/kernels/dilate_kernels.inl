@@ -16,13 +16,13 @@ constexpr float kMinusInf = -__builtin_inff();
 
 // Rows here are short (a 64-wide plane is 4 AVX-512 vectors): a vector loop beats a memcpy call.
 inline void copy_floats(const float* from, int64_t count, float* to) noexcept {
-  for_each_lane(count, [&](auto ops, int64_t j) {
+  for_each_lane_overlap(count, [&](auto ops, int64_t j) {
     using O = decltype(ops);
     O::store(to + j, O::load(from + j));
   });
 }
 inline void fill_floats(float value, int64_t count, float* to) noexcept {
-  for_each_lane(
+  for_each_lane_overlap(
       count, [&](auto ops, int64_t j) { decltype(ops)::store(to + j, decltype(ops)::set(value)); });
 }
 
@@ -58,7 +58,7 @@ constexpr int64_t kFloatIndexLimit = int64_t{1} << 24;
 // so that their chains over the taps overlap. The direct scans of both passes, without indices.
 template <int64_t kTaps, class Tap>
 LOL_ALWAYS_INLINE void window_max(Tap tap, int64_t w, float* out) noexcept {
-  for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
+  for_each_lane_group_overlap(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
     using O = decltype(ops);
     constexpr int64_t kLanes = decltype(lanes)::value;
     typename O::F best[kLanes];
@@ -86,7 +86,7 @@ LOL_ALWAYS_INLINE void window_max_four(Row row, int64_t w, float* out,
   if constexpr (kTaps < 3) {  // instantiated by with_taps, never called: r >= 1
     __builtin_trap();
   } else {
-    for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+    for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
       using O = decltype(ops);
       auto at = [&](int64_t k) LOL_INLINE_LAMBDA { return O::load(row(k) + j); };
       auto later = [](typename O::F a, typename O::F b) LOL_INLINE_LAMBDA { return O::max(b, a); };
@@ -167,7 +167,7 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
       const float* row_pad = pads[i & 1];
       float* out = t + i * w;
       float* argcol = argcol_plane + i * w;
-      for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
+      for_each_lane_group_overlap(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
         using O = decltype(ops);
         constexpr int64_t kLanes = decltype(lanes)::value;
         typename O::F best[kLanes], offset[kLanes];
@@ -214,7 +214,7 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
                             out + i * w);
           continue;
         }
-        for_each_lane_group(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
+        for_each_lane_group_overlap(w, [&](auto ops, int64_t j, auto lanes) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
           constexpr int64_t kLanes = decltype(lanes)::value;
           typename O::F best[kLanes], index[kLanes];
@@ -493,6 +493,14 @@ inline void van_herk_columns(const float* t, int64_t n, int64_t w, int64_t strid
       van_herk_group<Chain<V>, 1>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
                                   suffix);
     }
+    if (c > 0 && w - c >= kOverlapMinLanes) {
+      // The last columns in one more vector, moved back to end at w: the columns it does again
+      // get the same bits again (each column's chains are its own).
+      c = w - V::width;
+      van_herk_group<Chain<V>, 1>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
+                                  suffix);
+      return;
+    }
   }
   for (; c + 4 <= w; c += 4) {
     van_herk_group<Chain<ScalarOps>, 4>(t + c, n, stride, r, out + c, index_at_column(c),
@@ -692,7 +700,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       const float* seed_first = seed + lo * w;
       if (k0 + kBlock <= h) {
         with_taps(hi - lo + 1, [&](auto taps) LOL_INLINE_LAMBDA {
-          for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+          for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
             using O = decltype(ops);
             typename O::F total[kBlock], mine[kBlock];
             for (int64_t m = 0; m < kBlock; ++m) {
@@ -712,7 +720,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
         continue;
       }
       for (int64_t k = k0; k < h; ++k) {  // the last rows, one at a time
-        for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+        for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
           auto total = O::set(0.0f);
           const auto mine = O::set(index_bits(k));
@@ -758,7 +766,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
       const float* index_pad = index_pads[k & 1];
       const float* value_pad = value_pads[k & 1];
       with_taps(2 * rh + 1, [&](auto taps) LOL_INLINE_LAMBDA {
-        for_each_lane_group(w, [&](auto ops, int64_t c, auto lanes) LOL_INLINE_LAMBDA {
+        for_each_lane_group_overlap(w, [&](auto ops, int64_t c, auto lanes) LOL_INLINE_LAMBDA {
           using O = decltype(ops);
           constexpr int64_t kLanes = decltype(lanes)::value;
           typename O::F total[kLanes], mine[kLanes];

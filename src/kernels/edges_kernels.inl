@@ -27,7 +27,7 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
       O::store(s + at, central ? m : (u + n) + (m + m));
       O::store(d + at, n - u);
     };
-    for_each_lane(w, [&](auto ops, int64_t j) { column(ops, j, 1 + j); });
+    for_each_lane_overlap(w, [&](auto ops, int64_t j) { column(ops, j, 1 + j); });
     // The replicated ends, made again from x rather than loaded back from the row just stored
     // (a load from inside a vector store still in flight waits for it to reach the cache).
     column(ScalarOps{}, 0, 0);
@@ -42,7 +42,7 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
     float* e_row = e + i * w;
     float* gxq_row = gxq ? gxq + i * w : nullptr;
     float* gyq_row = gyq ? gyq + i * w : nullptr;
-    for_each_lane(w, [&](auto ops, int64_t j) {
+    for_each_lane_overlap(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
       const auto s_left = O::load(s + j), s_right = O::load(s + j + 2);
       const auto d_left = O::load(d + j), d_mid = O::load(d + j + 1), d_right = O::load(d + j + 2);
@@ -94,7 +94,7 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
     const float* gyq_row = gyq + i * w;
     float* a = a_rows[i % 3];
     float* b = b_rows[i % 3];
-    for_each_lane(w, [&](auto ops, int64_t j) {
+    for_each_lane_overlap(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
       const auto gv = O::load(g_row + j);
       O::store(a + 1 + j, gv * O::load(gxq_row + j));
@@ -109,7 +109,7 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
     float* as_row = as_rows[i % 3];
     float* bd_row = bd_rows[i % 3];
     // gx[j] = s[j+1] - s[j-1]  =>  dL/ds[k] = a[k-1] - a[k+1];  gy[j] = d[j-1] + 2d[j] + d[j+1].
-    for_each_lane(w, [&](auto ops, int64_t j) {
+    for_each_lane_overlap(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
       const auto a_left = O::load(a + j), a_right = O::load(a + j + 2);
       const auto b_left = O::load(b + j), b_mid = O::load(b + j + 1), b_right = O::load(b + j + 2);
@@ -147,7 +147,7 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
     const float* bd_dn = i + 1 < h ? bd_rows[(i + 1) % 3] : zero;
     const bool first = i == 0, last = i + 1 == h;
     float* out = grad + i * w;
-    for_each_lane(w, [&](auto ops, int64_t j) {
+    for_each_lane_overlap(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
       const auto su = O::load(as_up + j), sm = O::load(as_mid + j), sd = O::load(as_dn + j);
       const auto du = O::load(bd_up + j), dm = O::load(bd_mid + j), dd = O::load(bd_dn + j);

@@ -138,6 +138,50 @@ LOL_ALWAYS_INLINE void for_each_lane_group(int64_t n, Body&& body) noexcept {
     body(ScalarOps{}, j, std::integral_constant<int64_t, 1>{});
 }
 
+// The fewest lanes left over at the end of a row for which one more vector, moved back to end at
+// the row's end, is used instead of doing them one by one. Zen 3, the loss on 63, 65, 66 and 67
+// wide planes against scalar tails: one vector for one lane took 0.96-1.04x the time, for two
+// 1.0x, for three 0.95x, for seven 0.72x (benchmarks/performance_notes.md).
+constexpr int64_t kOverlapMinLanes = 2;
+
+// for_each_lane and for_each_lane_group with the scalar lanes at the end replaced by one more
+// vector, moved back to end at n, which does some lanes a second time: for bodies whose every lane
+// writes only its own outputs, computed from inputs the loop does not write (no sums, no
+// read-modify-write), so that a lane done twice writes the same bits twice. Each lane computes
+// what a scalar lane would, bit for bit (the cross-target tests), so the results are those of the
+// scalar tail; a row of 63 floats is 8 vectors instead of 7 and 7 scalar lanes. Fewer than
+// kOverlapMinLanes lanes left over, or n under one vector, stay scalar.
+template <class Body>
+LOL_ALWAYS_INLINE void for_each_lane_overlap(int64_t n, Body&& body) noexcept {
+  int64_t j = 0;
+  if constexpr (V::width > 1) {
+    for (; j + V::width <= n; j += V::width)
+      body(V{}, j);
+    if (j > 0 && n - j >= kOverlapMinLanes) {
+      body(V{}, n - V::width);
+      return;
+    }
+  }
+  for (; j < n; ++j)
+    body(ScalarOps{}, j);
+}
+template <class Body>
+LOL_ALWAYS_INLINE void for_each_lane_group_overlap(int64_t n, Body&& body) noexcept {
+  int64_t j = 0;
+  for (; j + 4 * V::width <= n; j += 4 * V::width)
+    body(V{}, j, std::integral_constant<int64_t, 4>{});
+  if constexpr (V::width > 1) {
+    for (; j + V::width <= n; j += V::width)
+      body(V{}, j, std::integral_constant<int64_t, 1>{});
+    if (j > 0 && n - j >= kOverlapMinLanes) {
+      body(V{}, n - V::width, std::integral_constant<int64_t, 1>{});
+      return;
+    }
+  }
+  for (; j < n; ++j)
+    body(ScalarOps{}, j, std::integral_constant<int64_t, 1>{});
+}
+
 constexpr int64_t min_i64(int64_t a, int64_t b) noexcept {
   return a < b ? a : b;
 }

@@ -97,8 +97,45 @@ struct TileTranspose<4> {
 };
 #endif
 
+// The edges of transpose() below, past its whole tiles (whole_rows x whole_cols): when at least
+// kOverlapMinLanes rows (columns) are left over, one more row (column) of tiles moved back to end
+// at the last one, which copies some floats again (the same values: in and out are distinct);
+// what is left, one float at a time. Out of line, so that the whole tiles' loop stays as tight as
+// it was (inlined, these made the 64-wide row pass 2-9% slower).
+__attribute__((noinline)) inline void transpose_edges(const float* in, int64_t rows, int64_t cols,
+                                                      int64_t in_stride, float* out,
+                                                      int64_t out_stride, int64_t whole_rows,
+                                                      int64_t whole_cols) noexcept {
+  constexpr int64_t kTile = V::width;
+  auto tile = [&](int64_t i, int64_t j) {
+    TileTranspose<kTile>::run(in + i * in_stride + j, in_stride, out + j * out_stride + i,
+                              out_stride);
+  };
+  const bool extra_rows = kTile > 1 && whole_rows > 0 && rows - whole_rows >= kOverlapMinLanes;
+  const bool extra_cols = kTile > 1 && whole_cols > 0 && cols - whole_cols >= kOverlapMinLanes;
+  if (extra_cols) {
+    for (int64_t i = 0; i < whole_rows; i += kTile)
+      tile(i, cols - kTile);
+  }
+  if (extra_rows) {
+    for (int64_t j = 0; j < whole_cols; j += kTile)
+      tile(rows - kTile, j);
+    if (extra_cols) tile(rows - kTile, cols - kTile);
+  }
+  const int64_t rows_done = extra_rows ? rows : whole_rows;
+  const int64_t cols_done = extra_cols ? cols : whole_cols;
+  for (int64_t i = 0; i < rows_done; ++i) {
+    for (int64_t j = cols_done; j < cols; ++j)
+      out[j * out_stride + i] = in[i * in_stride + j];
+  }
+  for (int64_t i = rows_done; i < rows; ++i) {
+    for (int64_t j = 0; j < cols; ++j)
+      out[j * out_stride + i] = in[i * in_stride + j];
+  }
+}
+
 // out (cols x rows, rows out_stride apart) = the transpose of in (rows x cols, in_stride apart):
-// whole tiles in registers, the edges one float at a time.
+// whole tiles in registers, then the edges (transpose_edges).
 inline void transpose(const float* in, int64_t rows, int64_t cols, int64_t in_stride, float* out,
                       int64_t out_stride) noexcept {
   constexpr int64_t kTile = V::width;
@@ -108,14 +145,7 @@ inline void transpose(const float* in, int64_t rows, int64_t cols, int64_t in_st
       TileTranspose<kTile>::run(in + i * in_stride + j, in_stride, out + j * out_stride + i,
                                 out_stride);
   }
-  if (whole_cols < cols) {
-    for (int64_t i = 0; i < whole_rows; ++i) {
-      for (int64_t j = whole_cols; j < cols; ++j)
-        out[j * out_stride + i] = in[i * in_stride + j];
-    }
-  }
-  for (int64_t i = whole_rows; i < rows; ++i) {
-    for (int64_t j = 0; j < cols; ++j)
-      out[j * out_stride + i] = in[i * in_stride + j];
+  if (whole_rows < rows || whole_cols < cols) {
+    transpose_edges(in, rows, cols, in_stride, out, out_stride, whole_rows, whole_cols);
   }
 }
