@@ -139,9 +139,9 @@ LOL_ALWAYS_INLINE void for_each_lane_group(int64_t n, Body&& body) noexcept {
 }
 
 // The fewest lanes left over at the end of a row for which one more vector, moved back to end at
-// the row's end, is used instead of doing them one by one. Zen 3, the loss on 63, 65, 66 and 67
-// wide planes against scalar tails: one vector for one lane took 0.96-1.04x the time, for two
-// 1.0x, for three 0.95x, for seven 0.72x (benchmarks/performance_notes.md).
+// the row's end, is used instead of doing them one by one. Zen 3 (AVX2), against scalar tails:
+// for seven lanes the loss took 0.72x and the dilation 0.80-0.92x, for three 0.94x and
+// 0.94-1.0x, for two the loss 0.98x; for one 1.0-1.04x (benchmarks/performance_notes.md).
 constexpr int64_t kOverlapMinLanes = 2;
 
 // for_each_lane and for_each_lane_group with the scalar lanes at the end replaced by one more
