@@ -31,8 +31,9 @@ inline void fill_floats(float value, int64_t count, float* to) noexcept {
 // column stage's four outputs, r <= kGatherMaxRadius.
 constexpr int64_t kMaxTaps =
     std::max({2 * kDirectMaxRadiusIndexed + 1, 2 * kDirectMaxRadiusIndexedHuge + 1,
-              2 * kDirectMaxRadiusValues + 1, 2 * kDirectMaxRadiusValuesWide + 1,
-              2 * kDirectMaxRadiusValuesHuge + 1, 2 * kGatherMaxRadius + 4});
+              2 * kDirectMaxRadiusIndexedColumns + 1, 2 * kDirectMaxRadiusValues + 1,
+              2 * kDirectMaxRadiusValuesWide + 1, 2 * kDirectMaxRadiusValuesHuge + 1,
+              2 * kGatherMaxRadius + 4});
 static_assert(kMaxTaps <= 2 * kDirectMaxRadius + 1,
               "the scans' pads are sized by kDirectMaxRadius");
 
@@ -73,13 +74,38 @@ LOL_ALWAYS_INLINE void window_max(Tap tap, int64_t w, float* out) noexcept {
   });
 }
 
-// Four outputs at once of the column pass's direct scan, without indices: out_k (k = 0 .. 3, rows
-// out_stride apart) = the maximum of row(k) .. row(k + kTaps - 1), in the window's order. The four
-// windows share their middle rows C = row(3) .. row(kTaps - 1): out_k = max(L_k, C, R_k), L_k the
-// rows before C (row(k) .. row(2)), R_k those after (row(kTaps) .. row(kTaps - 1 + k)), each a
-// running maximum. Per output, about kTaps / 2 max and 3 loads instead of kTaps - 1 and kTaps.
-// later(a, b) takes b, which covers later rows, only when it is greater: among equal values the
-// earliest row wins, the direct scan's tie rule, with the same bits.
+// Four outputs at once of the column pass's direct scan: out_k (k = 0 .. 3) = the maximum of
+// at(k) .. at(k + kTaps - 1), in the window's order, handed to store(k, out_k). The four windows
+// share their middle rows C = at(3) .. at(kTaps - 1): out_k = max(L_k, C, R_k), L_k the rows before
+// C (at(k) .. at(2)), R_k those after (at(kTaps) .. at(kTaps - 1 + k)), each a running maximum. Per
+// output, about kTaps / 2 max and 3 loads instead of kTaps - 1 and kTaps. later(a, b) takes b,
+// which covers later rows, only when it is greater: among equal values the earliest row wins, the
+// direct scan's tie rule, with the same bits.
+template <int64_t kTaps, class At, class Later, class Store>
+LOL_ALWAYS_INLINE void four_windows(At at, Later later, Store store) noexcept {
+  const auto l2 = at(2);
+  const auto l1 = later(at(1), l2);
+  const auto l0 = later(at(0), l1);
+  const auto r1 = at(kTaps);
+  const auto r2 = later(r1, at(kTaps + 1));
+  const auto r3 = later(r2, at(kTaps + 2));
+  if constexpr (kTaps == 3) {  // no middle rows
+    store(0, l0);
+    store(1, later(l1, r1));
+    store(2, later(l2, r2));
+    store(3, r3);
+  } else {
+    auto c = at(3);
+    for (int64_t k = 4; k < kTaps; ++k)
+      c = later(c, at(k));
+    store(0, later(l0, c));
+    store(1, later(later(l1, c), r1));
+    store(2, later(later(l2, c), r2));
+    store(3, later(c, r3));
+  }
+}
+
+// four_windows without indices: out rows out_stride apart.
 template <int64_t kTaps, class Row>
 LOL_ALWAYS_INLINE void window_max_four(Row row, int64_t w, float* out,
                                        int64_t out_stride) noexcept {
@@ -88,28 +114,42 @@ LOL_ALWAYS_INLINE void window_max_four(Row row, int64_t w, float* out,
   } else {
     for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
       using O = decltype(ops);
-      auto at = [&](int64_t k) LOL_INLINE_LAMBDA { return O::load(row(k) + j); };
-      auto later = [](typename O::F a, typename O::F b) LOL_INLINE_LAMBDA { return O::max(b, a); };
-      const auto l2 = at(2);
-      const auto l1 = later(at(1), l2);
-      const auto l0 = later(at(0), l1);
-      const auto r1 = at(kTaps);
-      const auto r2 = later(r1, at(kTaps + 1));
-      const auto r3 = later(r2, at(kTaps + 2));
-      if constexpr (kTaps == 3) {  // no middle rows
-        O::store(out + j, l0);
-        O::store(out + out_stride + j, later(l1, r1));
-        O::store(out + 2 * out_stride + j, later(l2, r2));
-        O::store(out + 3 * out_stride + j, r3);
-      } else {
-        auto c = at(3);
-        for (int64_t k = 4; k < kTaps; ++k)
-          c = later(c, at(k));
-        O::store(out + j, later(l0, c));
-        O::store(out + out_stride + j, later(later(l1, c), r1));
-        O::store(out + 2 * out_stride + j, later(later(l2, c), r2));
-        O::store(out + 3 * out_stride + j, later(c, r3));
-      }
+      four_windows<kTaps>([&](int64_t k) LOL_INLINE_LAMBDA { return O::load(row(k) + j); },
+                          [](typename O::F a, typename O::F b)
+                              LOL_INLINE_LAMBDA { return O::max(b, a); },
+                          [&](int64_t k, typename O::F v)
+                              LOL_INLINE_LAMBDA { O::store(out + k * out_stride + j, v); });
+    });
+  }
+}
+
+// four_windows with the arg-max rows, for rows first_row + k < kFloatIndexLimit: each value
+// carries its row's offset k as a float, and the stored index is first_row + k.
+template <int64_t kTaps, class Row>
+LOL_ALWAYS_INLINE void window_max_four_indexed(Row row, int64_t first_row, int64_t w, float* out,
+                                               float* argrow, int64_t out_stride) noexcept {
+  if constexpr (kTaps < 3) {
+    __builtin_trap();
+  } else {
+    for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+      using O = decltype(ops);
+      struct Best {
+        typename O::F value, offset;
+      };
+      const auto base = O::set(static_cast<float>(first_row));
+      four_windows<kTaps>(
+          [&](int64_t k) LOL_INLINE_LAMBDA {
+            return Best{O::load(row(k) + j), O::set(static_cast<float>(k))};
+          },
+          [](const Best& a, const Best& b) LOL_INLINE_LAMBDA {
+            const auto greater = b.value > a.value;
+            return Best{O::select(greater, b.value, a.value),
+                        O::select(greater, b.offset, a.offset)};
+          },
+          [&](int64_t k, const Best& v) LOL_INLINE_LAMBDA {
+            O::store(out + k * out_stride + j, v.value);
+            O::store(argrow + k * out_stride + j, O::to_index_bits(v.offset + base));
+          });
     });
   }
 }
@@ -243,14 +283,18 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
   const int64_t interior_first = min_i64(r, h), interior_last = h - 1 - r;
   for (int64_t i = 0; i < interior_first; ++i)
     rows(i, i, min_i64(i + r, h - 1) + 1);
-  int64_t blocks_end = interior_first;  // without indices, the interior four rows at a time
-  if (!want_index && interior_first + 3 <= interior_last) {
+  int64_t blocks_end = interior_first;  // the interior four rows at a time
+  if (interior_first + 3 <= interior_last && (!want_index || h < kFloatIndexLimit)) {
     with_taps(2 * r + 1, [&](auto taps) LOL_INLINE_LAMBDA {
       for (; blocks_end + 3 <= interior_last; blocks_end += 4) {
         const float* first = t + (blocks_end - r) * w;
-        window_max_four<decltype(taps)::value>([first, w](int64_t k)
-                                                   LOL_INLINE_LAMBDA { return first + k * w; },
-                                               w, out + blocks_end * w, w);
+        auto row = [first, w](int64_t k) LOL_INLINE_LAMBDA { return first + k * w; };
+        if (want_index) {
+          window_max_four_indexed<decltype(taps)::value>(
+              row, blocks_end - r, w, out + blocks_end * w, argrow + blocks_end * w, w);
+        } else {
+          window_max_four<decltype(taps)::value>(row, w, out + blocks_end * w, w);
+        }
       }
     });
   }
@@ -531,7 +575,9 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   // The row maxima, h rows of w. When both passes are van Herk they are padded to t_stride: with
   // a power-of-two width, rows a multiple of 4 KB apart share an L1 set, which the transposed
   // stores and the column pass's reads then thrash.
-  const int64_t t_stride = rh > direct_max && rv > direct_max ? w + kVanHerkRowPad : w;
+  const int64_t column_direct_max =
+      want_index ? max_i64(direct_max, kDirectMaxRadiusIndexedColumns) : direct_max;
+  const int64_t t_stride = rh > direct_max && rv > column_direct_max ? w + kVanHerkRowPad : w;
   float* t = scratch;
   float* rows = t + h * w + h * kVanHerkRowPad;
   float* van_herk_buffers = rows + 6 * w + 2 * kDirectMaxRadius;
@@ -575,7 +621,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
       for (int64_t i = 0; i < h; ++i)
         fill_floats(index_bits(i), w, argrow + i * w);
     }
-  } else if (rv <= direct_max) {
+  } else if (rv <= column_direct_max) {
     dilate_columns_direct(t, h, w, rv, out, argrow);
   } else {
     van_herk(t, h, w, t_stride, rv, out, argrow, w, van_herk_buffers);
