@@ -31,7 +31,7 @@ inline void fill_floats(float value, int64_t count, float* to) noexcept {
 // column stage's four outputs, r <= kGatherMaxRadius.
 constexpr int64_t kMaxTaps =
     std::max({2 * kDirectMaxRadiusIndexed + 1, 2 * kDirectMaxRadiusIndexedHuge + 1,
-              2 * kDirectMaxRadiusIndexedColumns + 1, 2 * kDirectMaxRadiusValues + 1,
+              2 * kDirectMaxRadiusColumns + 1, 2 * kDirectMaxRadiusValues + 1,
               2 * kDirectMaxRadiusValuesWide + 1, 2 * kDirectMaxRadiusValuesHuge + 1,
               2 * kGatherMaxRadius + 4});
 static_assert(kMaxTaps <= 2 * kDirectMaxRadius + 1,
@@ -575,8 +575,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   // The row maxima, h rows of w. When both passes are van Herk they are padded to t_stride: with
   // a power-of-two width, rows a multiple of 4 KB apart share an L1 set, which the transposed
   // stores and the column pass's reads then thrash.
-  const int64_t column_direct_max =
-      want_index ? max_i64(direct_max, kDirectMaxRadiusIndexedColumns) : direct_max;
+  const int64_t column_direct_max = max_i64(direct_max, kDirectMaxRadiusColumns);
   const int64_t t_stride = rh > direct_max && rv > column_direct_max ? w + kVanHerkRowPad : w;
   float* t = scratch;
   float* rows = t + h * w + h * kVanHerkRowPad;

@@ -48,12 +48,14 @@ inline constexpr int64_t kDirectMaxRadiusValuesHuge = 8;
 // and 0.98-1.0x at r = 8 with the direct scans (lol_loss of the builds side by side, medians of
 // 16-20 interleaved calls).
 inline constexpr int64_t kDirectMaxRadiusIndexedHuge = 6;
-// The column pass with indices alone, which takes four output rows per sweep (their windows share
-// their middle rows), runs direct up to here on every plane. On the Zen 3 machine, against van
-// Herk, the loss took 0.96x at r = 3 and 0.98-0.99x at r = 4 at (32, 3, 64, 64), 0.96x at r = 3 and
-// 4 at (8, 3, 256, 256), and 1.02-1.03x at r = 6 (lol_loss of the builds side by side, medians of
-// 60-200 interleaved calls, two runs).
-inline constexpr int64_t kDirectMaxRadiusIndexedColumns = 4;
+// The column pass alone, which takes four output rows per sweep (their windows share their
+// middle rows), runs direct up to here on every plane, with indices or without. On the Zen 3
+// machine, against van Herk: with indices the loss took 0.96x at r = 3 and 0.98-0.99x at r = 4 at
+// (32, 3, 64, 64), 0.96x at r = 3 and 4 at (8, 3, 256, 256), and 1.02-1.03x at r = 6 (lol_loss of
+// the builds side by side, medians of 60-200 interleaved calls, two runs); without, lol_dilate of
+// one plane took 0.98-1.02x at 64 x 64, 0.90-0.95x at 128 x 128 and 0.85-0.88x at 192 x 192 at
+// r = 3 and 4 (medians of 600).
+inline constexpr int64_t kDirectMaxRadiusColumns = 4;
 inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
 // Planes of at least this many pixels (512 KB of row maxima, half of this machine's L2) dilate
 // rolling, row by row, when both passes are direct and no indices are wanted: their row maxima
