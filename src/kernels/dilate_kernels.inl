@@ -83,25 +83,29 @@ LOL_ALWAYS_INLINE void window_max(Tap tap, int64_t w, float* out) noexcept {
 // direct scan's tie rule, with the same bits.
 template <int64_t kTaps, class At, class Later, class Store>
 LOL_ALWAYS_INLINE void four_windows(At at, Later later, Store store) noexcept {
-  const auto l2 = at(2);
-  const auto l1 = later(at(1), l2);
-  const auto l0 = later(at(0), l1);
-  const auto r1 = at(kTaps);
-  const auto r2 = later(r1, at(kTaps + 1));
-  const auto r3 = later(r2, at(kTaps + 2));
-  if constexpr (kTaps == 3) {  // no middle rows
-    store(0, l0);
-    store(1, later(l1, r1));
-    store(2, later(l2, r2));
-    store(3, r3);
+  if constexpr (kTaps < 3) {  // instantiated by with_taps, never called: r >= 1
+    __builtin_trap();
   } else {
-    auto c = at(3);
-    for (int64_t k = 4; k < kTaps; ++k)
-      c = later(c, at(k));
-    store(0, later(l0, c));
-    store(1, later(later(l1, c), r1));
-    store(2, later(later(l2, c), r2));
-    store(3, later(c, r3));
+    const auto l2 = at(2);
+    const auto l1 = later(at(1), l2);
+    const auto l0 = later(at(0), l1);
+    const auto r1 = at(kTaps);
+    const auto r2 = later(r1, at(kTaps + 1));
+    const auto r3 = later(r2, at(kTaps + 2));
+    if constexpr (kTaps == 3) {  // no middle rows
+      store(0, l0);
+      store(1, later(l1, r1));
+      store(2, later(l2, r2));
+      store(3, r3);
+    } else {
+      auto c = at(3);
+      for (int64_t k = 4; k < kTaps; ++k)
+        c = later(c, at(k));
+      store(0, later(l0, c));
+      store(1, later(later(l1, c), r1));
+      store(2, later(later(l2, c), r2));
+      store(3, later(c, r3));
+    }
   }
 }
 
@@ -109,18 +113,14 @@ LOL_ALWAYS_INLINE void four_windows(At at, Later later, Store store) noexcept {
 template <int64_t kTaps, class Row>
 LOL_ALWAYS_INLINE void window_max_four(Row row, int64_t w, float* out,
                                        int64_t out_stride) noexcept {
-  if constexpr (kTaps < 3) {  // instantiated by with_taps, never called: r >= 1
-    __builtin_trap();
-  } else {
-    for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
-      using O = decltype(ops);
-      four_windows<kTaps>([&](int64_t k) LOL_INLINE_LAMBDA { return O::load(row(k) + j); },
-                          [](typename O::F a, typename O::F b)
-                              LOL_INLINE_LAMBDA { return O::max(b, a); },
-                          [&](int64_t k, typename O::F v)
-                              LOL_INLINE_LAMBDA { O::store(out + k * out_stride + j, v); });
-    });
-  }
+  for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+    using O = decltype(ops);
+    four_windows<kTaps>([&](int64_t k) LOL_INLINE_LAMBDA { return O::load(row(k) + j); },
+                        [](typename O::F a, typename O::F b)
+                            LOL_INLINE_LAMBDA { return O::max(b, a); },
+                        [&](int64_t k, typename O::F v)
+                            LOL_INLINE_LAMBDA { O::store(out + k * out_stride + j, v); });
+  });
 }
 
 // four_windows with the arg-max rows, for rows first_row + k < kFloatIndexLimit: each value
@@ -128,30 +128,25 @@ LOL_ALWAYS_INLINE void window_max_four(Row row, int64_t w, float* out,
 template <int64_t kTaps, class Row>
 LOL_ALWAYS_INLINE void window_max_four_indexed(Row row, int64_t first_row, int64_t w, float* out,
                                                float* argrow, int64_t out_stride) noexcept {
-  if constexpr (kTaps < 3) {
-    __builtin_trap();
-  } else {
-    for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
-      using O = decltype(ops);
-      struct Best {
-        typename O::F value, offset;
-      };
-      const auto base = O::set(static_cast<float>(first_row));
-      four_windows<kTaps>(
-          [&](int64_t k) LOL_INLINE_LAMBDA {
-            return Best{O::load(row(k) + j), O::set(static_cast<float>(k))};
-          },
-          [](const Best& a, const Best& b) LOL_INLINE_LAMBDA {
-            const auto greater = b.value > a.value;
-            return Best{O::select(greater, b.value, a.value),
-                        O::select(greater, b.offset, a.offset)};
-          },
-          [&](int64_t k, const Best& v) LOL_INLINE_LAMBDA {
-            O::store(out + k * out_stride + j, v.value);
-            O::store(argrow + k * out_stride + j, O::to_index_bits(v.offset + base));
-          });
-    });
-  }
+  for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+    using O = decltype(ops);
+    struct Best {
+      typename O::F value, offset;
+    };
+    const auto base = O::set(static_cast<float>(first_row));
+    four_windows<kTaps>(
+        [&](int64_t k) LOL_INLINE_LAMBDA {
+          return Best{O::load(row(k) + j), O::set(static_cast<float>(k))};
+        },
+        [](const Best& a, const Best& b) LOL_INLINE_LAMBDA {
+          const auto greater = b.value > a.value;
+          return Best{O::select(greater, b.value, a.value), O::select(greater, b.offset, a.offset)};
+        },
+        [&](int64_t k, const Best& v) LOL_INLINE_LAMBDA {
+          O::store(out + k * out_stride + j, v.value);
+          O::store(argrow + k * out_stride + j, O::to_index_bits(v.offset + base));
+        });
+  });
 }
 
 // Row pass, direct, over the h rows of a: t[i][j] = max a[i][max(0, j-r) .. min(w-1, j+r)],
@@ -537,7 +532,7 @@ inline void van_herk_columns(const float* t, int64_t n, int64_t w, int64_t strid
       van_herk_group<Chain<V>, 1>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
                                   suffix);
     }
-    if (c > 0 && w - c >= kOverlapMinLanes) {
+    if (overlap_tail(c, w)) {
       // The last columns in one more vector, moved back to end at w: the columns it does again
       // get the same bits again (each column's chains are its own).
       c = w - V::width;

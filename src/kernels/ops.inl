@@ -143,6 +143,11 @@ LOL_ALWAYS_INLINE void for_each_lane_group(int64_t n, Body&& body) noexcept {
 // for seven lanes the loss took 0.72x and the dilation 0.80-0.92x, for three 0.94x and
 // 0.94-1.0x, for two the loss 0.98x; for one 1.0-1.04x (benchmarks/performance_notes.md).
 constexpr int64_t kOverlapMinLanes = 2;
+// Whether the lanes [done, n) left over after whole vectors from 0 go in one more vector moved
+// back to n - V::width (there is a vector's worth before them, and enough of them).
+constexpr bool overlap_tail(int64_t done, int64_t n) noexcept {
+  return V::width > 1 && done > 0 && n - done >= kOverlapMinLanes;
+}
 
 // for_each_lane and for_each_lane_group with the scalar lanes at the end replaced by one more
 // vector, moved back to end at n, which does some lanes a second time: for bodies whose every lane
@@ -157,7 +162,7 @@ LOL_ALWAYS_INLINE void for_each_lane_overlap(int64_t n, Body&& body) noexcept {
   if constexpr (V::width > 1) {
     for (; j + V::width <= n; j += V::width)
       body(V{}, j);
-    if (j > 0 && n - j >= kOverlapMinLanes) {
+    if (overlap_tail(j, n)) {
       body(V{}, n - V::width);
       return;
     }
@@ -173,7 +178,7 @@ LOL_ALWAYS_INLINE void for_each_lane_group_overlap(int64_t n, Body&& body) noexc
   if constexpr (V::width > 1) {
     for (; j + V::width <= n; j += V::width)
       body(V{}, j, std::integral_constant<int64_t, 1>{});
-    if (j > 0 && n - j >= kOverlapMinLanes) {
+    if (overlap_tail(j, n)) {
       body(V{}, n - V::width, std::integral_constant<int64_t, 1>{});
       return;
     }
