@@ -98,10 +98,11 @@ struct TileTranspose<4> {
 #endif
 
 // The edges of transpose() below, past its whole tiles (whole_rows x whole_cols): when at least
-// kOverlapMinLanes rows (columns) are left over, one more row (column) of tiles moved back to end
-// at the last one, which copies some floats again (the same values: in and out are distinct);
-// what is left, one float at a time. Out of line, so that the whole tiles' loop stays as tight as
-// it was (inlined, these made the 64-wide row pass 2-9% slower).
+// kOverlapMinLanes rows (columns) are left over (overlap_tail), one more row (column) of tiles
+// moved back to end at the last one, which copies some floats again (the same values: in and out
+// are distinct); what is left, one float at a time. Out of line, so that the whole tiles' loop
+// stays as tight as it was (inlined, a 64-wide dilation at r = 4, where they never run, took
+// 1.02-1.18x).
 __attribute__((noinline)) inline void transpose_edges(const float* in, int64_t rows, int64_t cols,
                                                       int64_t in_stride, float* out,
                                                       int64_t out_stride, int64_t whole_rows,
@@ -111,8 +112,8 @@ __attribute__((noinline)) inline void transpose_edges(const float* in, int64_t r
     TileTranspose<kTile>::run(in + i * in_stride + j, in_stride, out + j * out_stride + i,
                               out_stride);
   };
-  const bool extra_rows = kTile > 1 && whole_rows > 0 && rows - whole_rows >= kOverlapMinLanes;
-  const bool extra_cols = kTile > 1 && whole_cols > 0 && cols - whole_cols >= kOverlapMinLanes;
+  const bool extra_rows = overlap_tail(whole_rows, rows);
+  const bool extra_cols = overlap_tail(whole_cols, cols);
   if (extra_cols) {
     for (int64_t i = 0; i < whole_rows; i += kTile)
       tile(i, cols - kTile);
