@@ -1,8 +1,8 @@
 // lol_loss with fuzzed shapes, options, radii, sigma, mask, data, and which outputs are asked
 // for (or aliased onto an input). Checks: no sanitizer report; a failure writes nothing and names
-// lol_loss; a shape no buffer can have is refused; on success with sane options and finite,
-// in-range inputs every result is finite and >= 0 (the gradient finite), and the other layout
-// and another thread count give the same bits.
+// lol_loss; a shape no buffer can have is refused; on success with sane options and either
+// check_finite on or finite, in-range inputs every result is finite and >= 0 (the gradient
+// finite), and the other layout and another thread count give the same bits.
 #include "fuzz_common.hpp"
 
 using namespace lol_fuzz;
@@ -69,7 +69,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
 
   const bool terms = !(optional & 4) && !(optional & 8);
-  if (sane && sane_sigma && bounded_pred && bounded_prev) {
+  // With check_finite on, any frames it accepts (within +-2^124) give finite results.
+  if (sane && sane_sigma && (o.check_finite || (bounded_pred && bounded_prev))) {
     require(std::isfinite(loss[0]) && loss[0] >= 0.0f, "loss not finite or negative",
             std::to_string(loss[0]));
     if (terms) {

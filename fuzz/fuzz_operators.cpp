@@ -1,8 +1,9 @@
 // The operators: lol_edges, lol_edges_backward, lol_dilate and lol_dilate_backward with fuzzed
 // shapes, options, radii and data, the output sometimes aliased onto an input. Checks: no
 // sanitizer report; a failure writes nothing and names the function; a shape no buffer can have
-// is refused; on success E is in [0, 1] (finite inputs), the dilation is the brute-force window
-// maximum, and the other layout gives the same bits.
+// is refused; on success E is in [0, 1] (finite inputs), E's gradient is finite (sane options,
+// a moderate grad_edges, and x in range or check_finite on), the dilation is the brute-force
+// window maximum, and the other layout gives the same bits.
 #include "fuzz_common.hpp"
 
 using namespace lol_fuzz;
@@ -108,7 +109,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
               std::to_string(out[k]) + " != " + std::to_string(expected[k]));
     }
   }
-  if ((op == 1 && sane && bounded && moderate(g)) || (op == 3 && moderate(g))) {
+  // With check_finite on, any x it accepts (within +-2^124) gives a finite gradient.
+  const bool frame_ok = bounded || o.check_finite;
+  if ((op == 1 && sane && frame_ok && moderate(g)) || (op == 3 && moderate(g))) {
     require(all_finite(out.data(), n), "a gradient is not finite", names[op]);
   }
 

@@ -38,6 +38,15 @@ void check_radius(const char* api, int64_t radius, const char* name);
 void check_finite(const char* api, const float* data, int64_t count, const char* name,
                   int workers = 1);
 
+// The largest magnitude a frame may hold: E's Sobel sums reach 8 times it (2^127), which stays
+// finite, so E is 1 and its gradient 0 where the squares overflow; beyond, inf - inf gives NaN.
+constexpr float kMaxFrameMagnitude = 0x1p124f;
+
+// check_finite for a frame E is taken of (pred, prev, next, x): it names the first element that
+// is NaN or Inf (Status::nonfinite) or beyond +-kMaxFrameMagnitude (Status::invalid_argument).
+void check_frame(const char* api, const float* data, int64_t count, const char* name,
+                 int workers = 1);
+
 // A buffer an entry point reads or writes; null buffers are skipped.
 struct Buffer {
   const void* data;

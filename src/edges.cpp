@@ -39,7 +39,7 @@ void edges(const char* api, const Options& options, const Shape& shape, const fl
   check_not_null(api, out, "edges");
   const int64_t bytes = count * static_cast<int64_t>(sizeof(float));
   check_no_overlap(api, {{out, bytes, "edges"}}, {{x, bytes, "x"}});
-  if (options.check_finite) check_finite(api, x, count, "x");
+  if (options.check_finite) check_frame(api, x, count, "x");
 
   const Planes planes(shape);
   const int64_t n = planes.plane_size(), items = shape.batch * shape.channels;
@@ -70,7 +70,7 @@ void edges_backward(const char* api, const Options& options, const Shape& shape,
   check_no_overlap(api, {{grad_x, bytes, "grad_x"}},
                    {{x, bytes, "x"}, {grad_edges, bytes, "grad_edges"}});
   if (options.check_finite) {
-    check_finite(api, x, count, "x");
+    check_frame(api, x, count, "x");
     check_finite(api, grad_edges, count, "grad_edges");
   }
 

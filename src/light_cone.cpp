@@ -61,8 +61,8 @@ void light_cone_radius(const char* api, const Options& options, const RadiusOpti
                    {{prev, count * f, "prev"}, {next, count * f, "next"}, {mask, n * f, "mask"}});
   if (options.check_finite) {
     const int workers = worker_count(options.num_threads, shape.batch * shape.channels);
-    check_finite(api, prev, count, "prev", workers);
-    check_finite(api, next, count, "next", workers);
+    check_frame(api, prev, count, "prev", workers);
+    check_frame(api, next, count, "next", workers);
   }
   check_mask_values(api, mask, n, options.check_finite);
 

@@ -53,8 +53,8 @@ void check_loss_inputs(const char* api, const Options& options, const Shape& sha
   }
   if (options.check_finite) {
     const int workers = worker_count(options.num_threads, shape.batch * shape.channels);
-    check_finite(api, in.pred, count, "pred", workers);
-    check_finite(api, in.prev, count, "prev", workers);
+    check_frame(api, in.pred, count, "pred", workers);
+    check_frame(api, in.prev, count, "prev", workers);
     if (in.sigma) check_finite(api, in.sigma, b, "sigma");
   }
   check_mask_values(api, in.mask, n, options.check_finite);

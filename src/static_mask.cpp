@@ -213,8 +213,8 @@ void MaskEstimator::add(const Options& options, const Shape& shape, const float*
   detail::check_not_null(api, prev, "prev");
   detail::check_not_null(api, next, "next");
   if (options.check_finite) {
-    detail::check_finite(api, prev, count, "prev");
-    detail::check_finite(api, next, count, "next");
+    detail::check_frame(api, prev, count, "prev");
+    detail::check_frame(api, next, count, "next");
   }
 
   const int64_t h = s.height, w = s.width, n = h * w, channels = shape.channels;

@@ -765,6 +765,54 @@ TEST(CApiFinite, UncheckedNonFiniteTensorsAreAccepted) {
   }
 }
 
+// The frames E is taken of must lie within +-2^124: E's Sobel sums reach 8 times a value, and
+// beyond 2^127 they overflow, inf - inf is NaN and so was the gradient. The first float beyond
+// is refused (check_finite on) and names its element; 2^124 itself passes. grad_edges is not a
+// frame: a large upstream gradient is the caller's.
+TEST(CApiFinite, FramesBeyondTwoToThe124AreRejectedWhenChecked) {
+  const float limit = 0x1p124f, beyond = std::nextafter(limit, kInf);
+  const float largest = std::numeric_limits<float>::max();
+  for (const Api& api : kOptionApis) {
+    const std::string x = api.x_name;
+    std::vector<Case> cases = {
+        {"x 2^124", SetAt(&Args::x, 17, limit), LOL_OK, {}},
+        {"x -2^124", SetAt(&Args::x, 17, -limit), LOL_OK, {}},
+        {"x beyond 2^124",
+         SetAt(&Args::x, 17, beyond),
+         LOL_ERR_INVALID_ARGUMENT,
+         {x + "[17] = 2.12676505e+37", "2^124"}},
+        {"x -FLT_MAX",
+         SetAt(&Args::x, 5, -largest),
+         LOL_ERR_INVALID_ARGUMENT,
+         {x + "[5] = -3.40282347e+38"}},
+        {"the first bad element is named, NaN after",
+         [&](Args& a) {
+           a.x[3] = largest;
+           a.x[9] = kNaN;
+         },
+         LOL_ERR_INVALID_ARGUMENT,
+         {x + "[3] = 3.40282347e+38"}},
+        {"the first bad element is named, NaN before",
+         [&](Args& a) {
+           a.x[3] = kNaN;
+           a.x[9] = largest;
+         },
+         LOL_ERR_NONFINITE,
+         {x + "[3] = nan"}},
+        {"unchecked", Unchecked(SetAt(&Args::x, 17, largest)), LOL_OK, {}},
+    };
+    if (api.is_loss) {
+      cases.push_back({"y beyond 2^124",
+                       SetAt(&Args::y, 0, -beyond),
+                       LOL_ERR_INVALID_ARGUMENT,
+                       {std::string(api.y_name) + "[0] = -2.12676505e+37"}});
+    } else if (api.y_name) {
+      cases.push_back({"grad_edges FLT_MAX", SetAt(&Args::y, 17, largest), LOL_OK, {}});
+    }
+    RunCases(api, cases);
+  }
+}
+
 // ---- Mask and sigma values -------------------------------------------------------------------
 
 TEST(CApiLoss, MaskAndSigmaOutOfRangeAreRejected) {

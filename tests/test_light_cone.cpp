@@ -231,34 +231,41 @@ TEST(LightCone, DistanceTransformAtEveryRankOnOddSizes) {
   EXPECT_GE(seen.size(), 20u) << "many distances, the caps among them";
 }
 
-// check_finite's scan (a per-target kernel): one NaN, Inf or -Inf (or the largest finite float,
-// which must pass) at every position of planes whose sizes straddle every vector width.
-TEST(LightCone, CheckFiniteFindsEveryNonFiniteAtEveryPosition) {
-  const float bad[] = {std::numeric_limits<float>::quiet_NaN(),
-                       std::numeric_limits<float>::infinity(),
-                       -std::numeric_limits<float>::infinity()};
+// check_finite's scan of the frames (a per-target kernel): one NaN, Inf or -Inf, or a finite
+// float beyond +-2^124 (where E's sums overflow), at every position of planes whose sizes
+// straddle every vector width; +-2^124 itself must pass.
+TEST(LightCone, CheckFiniteFindsEveryBadFrameValueAtEveryPosition) {
+  const float limit = 0x1p124f;
+  const struct {
+    float value;
+    lol::Status status;
+  } bad[] = {{std::numeric_limits<float>::quiet_NaN(), lol::Status::nonfinite},
+             {std::numeric_limits<float>::infinity(), lol::Status::nonfinite},
+             {-std::numeric_limits<float>::infinity(), lol::Status::nonfinite},
+             {std::nextafter(limit, 2 * limit), lol::Status::invalid_argument},
+             {-std::numeric_limits<float>::max(), lol::Status::invalid_argument}};
   for (int64_t w : {1, 3, 4, 7, 8, 15, 16, 17, 31, 33}) {
     const int64_t n = 2 * w;  // one sample, one channel, two rows
     const lol::Shape shape{1, 1, 2, w, lol::Layout::nchw};
     for (int64_t k = 0; k < n; ++k) {
       std::vector<float> prev(n, 0.25f), next(n, 0.25f);
       int32_t r = -1;
-      prev[k] = std::numeric_limits<float>::max();
-      next[n - 1 - k] = -std::numeric_limits<float>::max();
+      prev[k] = limit;
+      next[n - 1 - k] = -limit;
       lol::light_cone_radius({}, {}, shape, prev.data(), next.data(), nullptr, &r);
-      for (float v : bad) {
-        prev[k] = v;
+      for (const auto& b : bad) {
+        prev[k] = b.value;
         try {
           lol::light_cone_radius({}, {}, shape, prev.data(), next.data(), nullptr, &r);
           ADD_FAILURE() << "w " << w << " k " << k << ": no error";
         } catch (const lol::Error& e) {
-          EXPECT_EQ(e.status(), lol::Status::nonfinite);
+          EXPECT_EQ(e.status(), b.status) << e.what();
           EXPECT_NE(std::string(e.what()).find("prev[" + std::to_string(k) + "]"),
                     std::string::npos)
               << e.what();
         }
         prev[k] = 0.25f;
-        next[k] = v;
+        next[k] = b.value;
         EXPECT_THROW(lol::light_cone_radius({}, {}, shape, prev.data(), next.data(), nullptr, &r),
                      lol::Error);
         next[k] = 0.25f;

@@ -379,6 +379,54 @@ TEST(Loss, GradientStaysFiniteDownToTheSmallestKappa) {
   }
 }
 
+// Frames up to +-2^124, the largest check_finite accepts: E's Sobel sums then reach 2^127 and
+// stay finite, the squares overflow to inf, and E = 1 with a zero gradient there. Beyond it the
+// sums overflowed, inf - inf gave NaN, and so did the gradient (frames of 1e38). Each plane has a
+// patch of +-2^124 whose signs go (+, +, -, -) along rows or columns, which puts -4 * 2^124 and
+// +4 * 2^124 two pixels apart, in pred at the top left and in prev at the bottom right (the
+// boundaries of either are outside the other's cone), and a low-contrast sprite whose edges are
+// on E's ramp, where the gradient is not zero.
+TEST(Loss, FramesUpToTheLargestAcceptedMagnitudeGiveAFiniteGradient) {
+  const float limit = 0x1p124f;
+  for (bool central : {false, true}) {
+    Case k = make_case({2, 3, 17, 19}, {1, 3});
+    k.central = central;
+    const ref::Dims& d = k.dims;
+    Batch batch{std::vector<float>(d.size(), 0.0f), std::vector<float>(d.size(), 0.0f), {}, {}};
+    for (int64_t plane = 0; plane < d.b * d.c; ++plane) {
+      for (int64_t i = 0; i < d.h; ++i) {
+        for (int64_t j = 0; j < d.w; ++j) {
+          const int64_t along = plane % 2 ? i : j;
+          const float huge = (along + plane) % 4 < 2 ? limit : -limit;
+          const int64_t at = plane * d.h * d.w + i * d.w + j;
+          if (i < 6 && j < 7) batch.pred[at] = huge;
+          if (i >= d.h - 6 && j >= d.w - 7) batch.prev[at] = huge;
+          if (i >= 8 && i < 12 && j >= 3 && j < 8) batch.pred[at] = 0.3f;
+          if (i >= 2 && i < 6 && j >= 11 && j < 16) batch.prev[at] = 0.3f;
+        }
+      }
+    }
+    const Result result = run(k, batch);
+    ASSERT_TRUE(std::isfinite(result.loss)) << "central " << central;
+    EXPECT_GT(result.loss, 0.0f) << "central " << central;
+    int64_t nonzero = 0;
+    for (size_t q = 0; q < result.grad.size(); ++q) {
+      ASSERT_TRUE(std::isfinite(result.grad[q]))
+          << "central " << central << " element " << q << ": " << result.grad[q];
+      nonzero += result.grad[q] != 0.0f;
+    }
+    EXPECT_GT(nonzero, 0) << "central " << central;
+    std::vector<float> e(d.size());
+    lol::edges(options_for(k), {d.b, d.c, d.h, d.w, lol::Layout::nchw}, batch.pred.data(),
+               e.data());
+    for (size_t q = 0; q < e.size(); ++q) {
+      ASSERT_TRUE(e[q] >= 0.0f && e[q] <= 1.0f) << "central " << central << " E[" << q << "]";
+    }
+    // Row 0, column 2 of plane 0: columns 1 and 3 hold +2^124 and -2^124, a full-size edge.
+    EXPECT_EQ(e[2], 1.0f) << "central " << central;
+  }
+}
+
 // The loss's gradient on frames full of exact ties (crisp sprites, whose edges are E = 1 on whole
 // runs of pixels; two-level noise), against one built from the library's own float E: each
 // window's arg-max searched pixel by pixel (ref::dilate_plane: ties to the smallest (row,

@@ -41,7 +41,9 @@ struct Options {
   float lambda = 0.01f;          // >= 0
   Reduction reduction = Reduction::mean;
   int32_t num_threads = 0;   // >= 0; 0 = all cores, 1 = the calling thread only
-  bool check_finite = true;  // reject NaN/Inf in the inputs (Status::nonfinite)
+  // Reject NaN/Inf in the inputs (Status::nonfinite) and frame values beyond +-2^124, whose edge
+  // responses overflow float (Status::invalid_argument).
+  bool check_finite = true;
 };
 
 }  // namespace lol

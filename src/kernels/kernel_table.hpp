@@ -149,8 +149,9 @@ struct KernelTable {
   int32_t (*max_distance)(const float* target, const int32_t* distance, const float* mask,
                           float threshold, int64_t count) noexcept;
 
-  // Whether no float of data[0, count) is NaN or Inf.
-  bool (*all_finite)(const float* data, int64_t count) noexcept;
+  // Whether every float of data[0, count) has a magnitude whose bits are below limit_bits
+  // (<= 0x7f800000, Inf's bits): NaN and Inf always fail.
+  bool (*all_magnitudes_below)(const float* data, int64_t count, uint32_t limit_bits) noexcept;
 };
 
 const KernelTable& scalar_table() noexcept;

@@ -44,7 +44,7 @@ const KernelTable& LOL_TARGET_TABLE() noexcept {
       &LOL_TARGET_NS::loss_terms_plane,
       &LOL_TARGET_NS::chessboard_distance_plane,
       &LOL_TARGET_NS::max_distance_plane,
-      &LOL_TARGET_NS::all_finite_floats,
+      &LOL_TARGET_NS::all_magnitudes_below,
   };
   return table;
 }

@@ -207,6 +207,10 @@ def test_bad_inputs_raise_errors_that_name_the_argument():
     nan[1, 2, 3, 4] = float("nan")
     with pytest.raises(lol.LolError, match="prev"):
         lol.torch.locality_loss(pred, nan, 1)
+    huge = pred.detach().clone()
+    huge[0, 1, 2, 3] = 1e38  # finite, but its Sobel sums overflow float: refused, not NaN
+    with pytest.raises(lol.LolError, match=r"pred\[83\] = 9.99999968e\+37: frames must lie within"):
+        lol.torch.locality_loss(huge.requires_grad_(), prev, 1)
 
 
 def test_integers_that_do_not_fit_their_c_field_are_refused_not_wrapped():

@@ -93,7 +93,9 @@ typedef struct lol_options {
   float lambda;              /* >= 0, finite: 0.01 */
   int32_t reduction;         /* LOL_REDUCTION_MEAN = 0 (default), LOL_REDUCTION_SUM = 1 */
   int32_t num_threads;       /* >= 0; 0 = all cores it may run on (default), 1 = calling thread */
-  int32_t check_finite; /* 1 = reject NaN/Inf inputs with LOL_ERR_NONFINITE (default), 0 = skip */
+  int32_t check_finite; /* 1 = reject NaN/Inf inputs with LOL_ERR_NONFINITE (default), 0 = skip;
+                           1 also rejects frame values beyond +-2^124 (LOL_ERR_INVALID_ARGUMENT),
+                           whose edge responses overflow float */
 } lol_options;
 
 /* Fills *options with the defaults above. A NULL options pointer passed to any function below
