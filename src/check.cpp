@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 
 #include "dispatch.hpp"
@@ -121,56 +122,57 @@ void check_radius(const char* api, int64_t radius, const char* name) {
 }
 
 namespace {
-constexpr uint32_t kInfinityBits = 0x7f800000u;
-constexpr uint32_t kBeyondFrameBits = 0x7d800001u;  // the float after kMaxFrameMagnitude = 2^124
-static_assert(0x1p124f == kMaxFrameMagnitude, "kBeyondFrameBits follows kMaxFrameMagnitude");
-
-// Whether every float's magnitude has bits below limit_bits, scanned in chunks over the workers
-// when there are several (a per-target kernel, src/kernels/finite_kernels.inl).
-bool all_magnitudes_below(const float* data, int64_t count, uint32_t limit_bits, int workers) {
+// Names the first element that is NaN or Inf (Status::nonfinite) or, finite, beyond
+// +-max_magnitude (Status::invalid_argument). The scan compares the magnitudes' bits with those
+// of the float after max_magnitude (Inf's for FLT_MAX), in chunks over the workers when there are
+// several (a per-target kernel, src/kernels/finite_kernels.inl); the culprit is located only on
+// failure, the first one whatever the thread count.
+void check_magnitudes(const char* api, const float* data, int64_t count, const char* name,
+                      int workers, float max_magnitude) {
+  uint32_t limit_bits;
+  std::memcpy(&limit_bits, &max_magnitude, sizeof limit_bits);
+  limit_bits += 1;
   const auto& k = kernels();
   constexpr int64_t kChunk = int64_t{1} << 16;
   const int64_t chunks = (count + kChunk - 1) / kChunk;
-  if (workers <= 1 || chunks <= 1) return k.all_magnitudes_below(data, count, limit_bits);
-  std::atomic<bool> beyond{false};
-  parallel_for(chunks, workers < chunks ? workers : static_cast<int>(chunks),
-               [&](int64_t chunk, int) {
-                 const int64_t start = chunk * kChunk;
-                 const int64_t n = count - start < kChunk ? count - start : kChunk;
-                 if (!k.all_magnitudes_below(data + start, n, limit_bits)) {
-                   beyond.store(true, std::memory_order_relaxed);
-                 }
-               });
-  return !beyond.load();
-}
-
-[[noreturn]] void fail_nonfinite(const char* api, const char* name, int64_t k, float value) {
-  fail(
-      Status::nonfinite, api,
-      std::string(name) + "[" + std::to_string(k) + "] = " + show(value) + " (check_finite is on)");
+  bool beyond_seen = false;
+  if (workers <= 1 || chunks <= 1) {
+    beyond_seen = !k.all_magnitudes_below(data, count, limit_bits);
+  } else {
+    std::atomic<bool> beyond{false};
+    parallel_for(chunks, workers < chunks ? workers : static_cast<int>(chunks),
+                 [&](int64_t chunk, int) {
+                   const int64_t start = chunk * kChunk;
+                   const int64_t n = count - start < kChunk ? count - start : kChunk;
+                   if (!k.all_magnitudes_below(data + start, n, limit_bits)) {
+                     beyond.store(true, std::memory_order_relaxed);
+                   }
+                 });
+    beyond_seen = beyond.load();
+  }
+  if (!beyond_seen) return;
+  auto element = [&](int64_t i) {
+    return std::string(name) + "[" + std::to_string(i) + "] = " + show(data[i]);
+  };
+  for (int64_t i = 0; i < count; ++i) {
+    if (!std::isfinite(data[i])) fail(Status::nonfinite, api, element(i) + " (check_finite is on)");
+    if (std::fabs(data[i]) > max_magnitude) {
+      fail(Status::invalid_argument, api,
+           element(i) +
+               ": frames must lie within +-2^124 (about 2.1e37), beyond which the Sobel sums of "
+               "E overflow (check_finite is on)");
+    }
+  }
 }
 }  // namespace
 
 void check_finite(const char* api, const float* data, int64_t count, const char* name,
                   int workers) {
-  if (all_magnitudes_below(data, count, kInfinityBits, workers)) return;
-  // Locate the culprit only on failure: the first one, whatever the thread count.
-  for (int64_t k = 0; k < count; ++k) {
-    if (!std::isfinite(data[k])) fail_nonfinite(api, name, k, data[k]);
-  }
+  check_magnitudes(api, data, count, name, workers, std::numeric_limits<float>::max());
 }
 
 void check_frame(const char* api, const float* data, int64_t count, const char* name, int workers) {
-  if (all_magnitudes_below(data, count, kBeyondFrameBits, workers)) return;
-  for (int64_t k = 0; k < count; ++k) {
-    if (!std::isfinite(data[k])) fail_nonfinite(api, name, k, data[k]);
-    if (std::fabs(data[k]) > kMaxFrameMagnitude) {
-      fail(Status::invalid_argument, api,
-           std::string(name) + "[" + std::to_string(k) + "] = " + show(data[k]) +
-               ": frames must lie within +-2^124 (about 2.1e37), beyond which the Sobel sums of "
-               "E overflow (check_finite is on)");
-    }
-  }
+  check_magnitudes(api, data, count, name, workers, kMaxFrameMagnitude);
 }
 
 void check_no_overlap(const char* api, std::initializer_list<Buffer> outputs,

@@ -772,6 +772,12 @@ TEST(CApiFinite, UncheckedNonFiniteTensorsAreAccepted) {
 TEST(CApiFinite, FramesBeyondTwoToThe124AreRejectedWhenChecked) {
   const float limit = 0x1p124f, beyond = std::nextafter(limit, kInf);
   const float largest = std::numeric_limits<float>::max();
+  auto two_bad = [](float first, float second) {  // x[3] and x[9]
+    return [=](Args& a) {
+      a.x[3] = first;
+      a.x[9] = second;
+    };
+  };
   for (const Api& api : kOptionApis) {
     const std::string x = api.x_name;
     std::vector<Case> cases = {
@@ -786,17 +792,11 @@ TEST(CApiFinite, FramesBeyondTwoToThe124AreRejectedWhenChecked) {
          LOL_ERR_INVALID_ARGUMENT,
          {x + "[5] = -3.40282347e+38"}},
         {"the first bad element is named, NaN after",
-         [&](Args& a) {
-           a.x[3] = largest;
-           a.x[9] = kNaN;
-         },
+         two_bad(largest, kNaN),
          LOL_ERR_INVALID_ARGUMENT,
          {x + "[3] = 3.40282347e+38"}},
         {"the first bad element is named, NaN before",
-         [&](Args& a) {
-           a.x[3] = kNaN;
-           a.x[9] = largest;
-         },
+         two_bad(kNaN, largest),
          LOL_ERR_NONFINITE,
          {x + "[3] = nan"}},
         {"unchecked", Unchecked(SetAt(&Args::x, 17, largest)), LOL_OK, {}},

@@ -40,7 +40,7 @@ struct Options {
   float sigma_gate = 1.0f;       // > 0; w_b = max(0, 1 - sigma_b / sigma_gate)
   float lambda = 0.01f;          // >= 0
   Reduction reduction = Reduction::mean;
-  int32_t num_threads = 0;   // >= 0; 0 = all cores, 1 = the calling thread only
+  int32_t num_threads = 0;  // >= 0; 0 = all cores, 1 = the calling thread only
   // Reject NaN/Inf in the inputs (Status::nonfinite) and frame values beyond +-2^124, whose edge
   // responses overflow float (Status::invalid_argument).
   bool check_finite = true;
