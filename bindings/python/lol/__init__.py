@@ -114,12 +114,7 @@ def _frames(array, name, ndim=4):
 
 
 def _shape(array, layout):
-    if layout not in _LAYOUTS:
-        raise ValueError(f"layout must be 'nchw' or 'nhwc', not {layout!r}")
-    b, x, y, z = array.shape
-    if layout == "nchw":
-        return _library.Shape(b, x, y, z, 0)
-    return _library.Shape(b, z, x, y, 1)
+    return _shape_of(array.shape, layout)
 
 
 def _fp(array):
@@ -151,34 +146,55 @@ def _per_sample(value, batch, name, integer):
     return np.ascontiguousarray(array, dtype=np.float32)
 
 
-def _mask(mask, height, width):
-    if mask is None:
-        return None
-    m = _frames(mask, "mask", ndim=2)
-    if m.shape != (height, width):
-        raise ValueError(f"mask must have shape (H, W) = ({height}, {width}), not {m.shape}")
-    return m
-
-
 def loss(pred, prev, radius, sigma=None, mask=None, layout="nchw", grad=True, **options):
     """L, per-sample emerge and vanish (unweighted), and dL/dpred (or None when grad=False)."""
     pred = _frames(pred, "pred")
     prev = _frames(prev, "prev")
-    if prev.shape != pred.shape:
-        raise ValueError(f"prev must have pred's shape {pred.shape}, not {prev.shape}")
-    shape = _shape(pred, layout)
+    if mask is not None:
+        mask = _frames(mask, "mask", ndim=2)
+    value = np.empty((), np.float32)
+    emerge, vanish, gradient = _loss(
+        pred.shape, pred.ctypes.data, prev.shape, prev.ctypes.data,
+        None if mask is None else mask.shape, None if mask is None else mask.ctypes.data, radius,
+        sigma, layout, options, value.ctypes.data, _new_gradient if grad else None, True)
+    return float(value), emerge, vanish, gradient
+
+
+def _new_gradient(dims):
+    out = np.empty(dims, np.float32)
+    return out, out.ctypes.data
+
+
+# lol_loss once more, taking the arrays as addresses (ints), as _light_cone_radius_by_address.
+_loss_by_address = _lib._FuncPtr(("lol_loss", _lib))
+_loss_by_address.restype = ctypes.c_int
+_loss_by_address.argtypes = [ctypes.POINTER(_library.Options), ctypes.POINTER(_library.Shape)] + \
+    [ctypes.c_void_p] * 9
+
+
+def _loss(pred_dims, pred_address, prev_dims, prev_address, mask_dims, mask_address, radius,
+          sigma, layout, options, value_address, new_gradient, per_sample):
+    """loss on arrays already checked to be float32 and contiguous, given by their dimensions
+    (tuples) and addresses. L goes to the float32 at value_address; new_gradient(dims) returns
+    (the float32 gradient, its address), or is None for the value only; per_sample=False leaves
+    emerge and vanish out (None). Returns (emerge, vanish, gradient)."""
+    if prev_dims != pred_dims:
+        raise ValueError(f"prev must have pred's shape {pred_dims}, not {prev_dims}")
+    shape = _shape_of(pred_dims, layout)
     radius = _per_sample(radius, shape.batch, "radius", integer=True)
     sigma = None if sigma is None else _per_sample(sigma, shape.batch, "sigma", integer=False)
-    mask = _mask(mask, shape.height, shape.width)
-    o = _options(**options)
-    value = ctypes.c_float()
-    emerge = np.empty(shape.batch, np.float32)
-    vanish = np.empty(shape.batch, np.float32)
-    gradient = np.empty_like(pred) if grad else None
-    _check(_lib.lol_loss(ctypes.byref(o), ctypes.byref(shape), _fp(pred), _fp(prev), _fp(mask),
-                         _ip(radius), _fp(sigma), ctypes.byref(value), _fp(emerge), _fp(vanish),
-                         _fp(gradient)))
-    return value.value, emerge, vanish, gradient
+    if mask_dims is not None and mask_dims != (shape.height, shape.width):
+        raise ValueError(f"mask must have shape (H, W) = ({shape.height}, {shape.width}), not "
+                         f"{mask_dims}")
+    o = _options_cached(options)
+    emerge = np.empty(shape.batch, np.float32) if per_sample else None
+    vanish = np.empty(shape.batch, np.float32) if per_sample else None
+    gradient, gradient_address = (None, None) if new_gradient is None else new_gradient(pred_dims)
+    _check(_loss_by_address(o, shape, pred_address, prev_address, mask_address,
+                            radius.ctypes.data, None if sigma is None else sigma.ctypes.data,
+                            value_address, None if emerge is None else emerge.ctypes.data,
+                            None if vanish is None else vanish.ctypes.data, gradient_address))
+    return emerge, vanish, gradient
 
 
 def edges(x, layout="nchw", **options):

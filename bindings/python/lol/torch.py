@@ -78,17 +78,22 @@ class _LocalityLoss(torch.autograd.Function):
             pred_in, prev_in, layout = pred.permute(0, 2, 3, 1), prev.permute(0, 2, 3, 1), "nhwc"
         else:
             pred_in, prev_in = pred, prev
-        p = _frames(pred_in, "pred")
-        q = _frames(prev_in, "prev")
-        m = None if mask is None else _frames(mask, "mask", ndim=2)
-        value, _, _, grad = _lol.loss(p, q, _per_sample(radius, "radius"),
-                                      sigma=None if sigma is None else _per_sample(sigma, "sigma"),
-                                      mask=m, layout=layout, grad=pred.requires_grad, **options)
+        p = _contiguous(pred_in, "pred")
+        q = _contiguous(prev_in, "prev")
+        m = None if mask is None else _contiguous(mask, "mask", ndim=2)
+        # The library writes L straight into the 0-dim result: a PyTorch operation after the call
+        # costs tens of microseconds, its code and data cold after the loss's passes.
+        value = torch.empty((), dtype=torch.float32)
+        _, _, grad = _lol._loss(
+            tuple(p.shape), _address(p), tuple(q.shape), _address(q),
+            None if m is None else tuple(m.shape), None if m is None else _address(m),
+            _per_sample(radius, "radius"), None if sigma is None else _per_sample(sigma, "sigma"),
+            layout, options, value.data_ptr(), _new_gradient if pred.requires_grad else None,
+            False)
         if grad is not None:
-            grad = torch.from_numpy(grad)
             ctx.save_for_backward(grad.permute(0, 3, 1, 2) if nhwc_views else grad)
         ctx.has_grad = grad is not None
-        return pred.new_tensor(value)
+        return value
 
     @staticmethod
     def backward(ctx, grad_output):
@@ -97,7 +102,7 @@ class _LocalityLoss(torch.autograd.Function):
         (grad,) = ctx.saved_tensors
         # The usual upstream gradient is exactly 1 (L.backward(), or L added to the EDM loss):
         # grad * 1 is grad bit for bit, so the product (a pass over B x C x H x W) is skipped.
-        if grad_output.numel() == 1 and bool(grad_output == 1):
+        if grad_output.numel() == 1 and grad_output.item() == 1:
             return grad, None, None, None, None, None, None
         return grad * grad_output, None, None, None, None, None, None
 
@@ -121,6 +126,11 @@ def _contiguous(tensor, name, ndim=4):
 
 def _address(array):
     return array.data_ptr() if isinstance(array, torch.Tensor) else array.ctypes.data
+
+
+def _new_gradient(dims):
+    out = torch.empty(dims, dtype=torch.float32)
+    return out, out.data_ptr()
 
 
 def _new_radii(batch):

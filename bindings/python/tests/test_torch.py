@@ -109,7 +109,7 @@ def test_value_and_gradient_match_a_pytorch_autograd_reference(case):
         cone_sharpness=options["kappa"], lam=options["lam"], reduction=options["reduction"],
         edge_threshold=options["threshold"],
         gradient_operator="central" if options["central"] else "sobel")
-    assert got.dim() == 0
+    assert got.dim() == 0 and got.dtype == torch.float32 and got.requires_grad
     got.backward()
     assert float(got) == pytest.approx(float(expect), rel=1e-5, abs=1e-12)
     scale = float(expect_grad.abs().max())
@@ -122,7 +122,7 @@ def test_value_and_gradient_match_a_pytorch_autograd_reference(case):
                               cone_sharpness=options["kappa"], lam=options["lam"],
                               reduction=options["reduction"], edge_threshold=options["threshold"],
                               gradient_operator="central" if options["central"] else "sobel")
-    assert value == float(got)
+    assert type(value) is float and value == float(got)
     np.testing.assert_allclose(e, emerge, rtol=1e-5, atol=1e-9)
     np.testing.assert_allclose(v, vanish, rtol=1e-5, atol=1e-9)
     np.testing.assert_array_equal(g, pred2.grad.numpy())
