@@ -143,6 +143,27 @@ def test_incoming_gradient_scales_and_int_radius_and_nhwc():
     assert float(value) == float(lol.torch.locality_loss(pred.detach(), prev, 1))
 
 
+def test_non_contiguous_views_give_the_contiguous_copies_value_and_gradient():
+    # The library reads each tensor through its address: a view whose memory is not its
+    # (B, C, H, W) order must be copied first, pred, prev and mask alike.
+    generator = torch.Generator().manual_seed(5)
+    prev = sprite_frames(generator, 2, 3, 12, 10, 0)
+    pred = sprite_frames(generator, 2, 3, 12, 10, 1)
+    mask = torch.rand(12, 10, generator=generator)
+    leaf = pred.transpose(2, 3).contiguous().requires_grad_(True)
+    expect = lol.torch.locality_loss(leaf, prev.transpose(2, 3).contiguous(), 2,
+                                     mask=mask.t().contiguous())
+    expect.backward()
+    viewed_leaf = pred.clone().requires_grad_(True)
+    view = viewed_leaf.transpose(2, 3)
+    mask_view = mask.t()
+    assert not view.is_contiguous() and not mask_view.is_contiguous()
+    got = lol.torch.locality_loss(view, prev.transpose(2, 3), 2, mask=mask_view)
+    got.backward()
+    assert float(expect) > 0 and float(got) == float(expect)
+    assert torch.equal(viewed_leaf.grad.transpose(2, 3), leaf.grad)
+
+
 def test_unit_incoming_gradient_is_the_saved_one_and_survives_retain_graph():
     # With an incoming gradient of exactly 1, backward hands autograd the library's gradient
     # itself: accumulating into pred.grad must not change what a second backward returns.
