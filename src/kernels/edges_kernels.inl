@@ -42,23 +42,37 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
     float* e_row = e + i * w;
     float* gxq_row = gxq ? gxq + i * w : nullptr;
     float* gyq_row = gyq ? gyq + i * w : nullptr;
-    for_each_lane_overlap(w, [&](auto ops, int64_t j) {
+    // Four vectors at a time, their square roots issued together: perf put half of E's samples on
+    // the two operations waiting for each one's result, one vector at a time (lol_edges took
+    // 0.83-0.93x, lol_edges_backward 0.87-0.89x, by median of side-by-side runs).
+    for_each_lane_group_overlap(w, [&](auto ops, int64_t j0, auto lanes) {
       using O = decltype(ops);
-      const auto s_left = O::load(s + j), s_right = O::load(s + j + 2);
-      const auto d_left = O::load(d + j), d_mid = O::load(d + j + 1), d_right = O::load(d + j + 2);
+      constexpr int64_t kLanes = decltype(lanes)::value;
+      typename O::F gx[kLanes], gy[kLanes], norm[kLanes];
       const auto half = O::set(0.5f);
-      const auto gx = central ? (s_right - s_left) * half : s_right - s_left;
-      const auto gy = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
-      const auto norm = O::sqrt(gx * gx + gy * gy);
-      const auto ramp = (norm - O::set(p.offset)) * O::set(p.ramp_scale);
-      O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
-      if (gxq_row) {
-        // On the ramp (0 < E < 1) norm > 0; off it the division's value is discarded.
-        const auto on_ramp = O::both(ramp > O::set(0.0f), ramp < O::set(1.0f));
-        const auto q = O::select(
-            on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm, O::set(1.0f)), O::set(0.0f));
-        O::store(gxq_row + j, gx * q);
-        O::store(gyq_row + j, gy * q);
+      for (int64_t u = 0; u < kLanes; ++u) {
+        const int64_t j = j0 + u * O::width;
+        const auto s_left = O::load(s + j), s_right = O::load(s + j + 2);
+        const auto d_left = O::load(d + j), d_mid = O::load(d + j + 1),
+                   d_right = O::load(d + j + 2);
+        gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
+        gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
+      }
+      for (int64_t u = 0; u < kLanes; ++u)
+        norm[u] = O::sqrt(gx[u] * gx[u] + gy[u] * gy[u]);
+      for (int64_t u = 0; u < kLanes; ++u) {
+        const int64_t j = j0 + u * O::width;
+        const auto ramp = (norm[u] - O::set(p.offset)) * O::set(p.ramp_scale);
+        O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
+        if (gxq_row) {
+          // On the ramp (0 < E < 1) norm > 0; off it the division's value is discarded.
+          const auto on_ramp = O::both(ramp > O::set(0.0f), ramp < O::set(1.0f));
+          const auto q =
+              O::select(on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm[u], O::set(1.0f)),
+                        O::set(0.0f));
+          O::store(gxq_row + j, gx[u] * q);
+          O::store(gyq_row + j, gy[u] * q);
+        }
       }
     });
   }
