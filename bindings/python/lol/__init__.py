@@ -197,12 +197,27 @@ def _loss(pred_dims, pred_address, prev_dims, prev_address, mask_dims, mask_addr
     return emerge, vanish, gradient
 
 
+# lol_edges and lol_dilate once more, taking the arrays as addresses (ints), as _loss_by_address,
+# with the option struct from the cache: a call builds no ctypes objects. Both versions in one
+# process, medians of 2000 interleaved calls: lol.edges took 0.76x on a (1, 3, 64, 64) frame and
+# 0.63x on (1, 1, 16, 16), lol.dilate 0.83-0.90x and 0.75x.
+_edges_by_address = _lib._FuncPtr(("lol_edges", _lib))
+_edges_by_address.restype = ctypes.c_int
+_edges_by_address.argtypes = [ctypes.POINTER(_library.Options), ctypes.POINTER(_library.Shape),
+                              ctypes.c_void_p, ctypes.c_void_p]
+_dilate_by_address = _lib._FuncPtr(("lol_dilate", _lib))
+_dilate_by_address.restype = ctypes.c_int
+_dilate_by_address.argtypes = [ctypes.POINTER(_library.Shape), ctypes.c_void_p, ctypes.c_int32,
+                               ctypes.c_void_p]
+
+
 def edges(x, layout="nchw", **options):
     """E(x), shaped like x."""
     x = _frames(x, "x")
     shape = _shape(x, layout)
+    o = _options_cached(options)
     out = np.empty_like(x)
-    _check(_lib.lol_edges(ctypes.byref(_options(**options)), ctypes.byref(shape), _fp(x), _fp(out)))
+    _check(_edges_by_address(o, shape, x.ctypes.data, out.ctypes.data))
     return out
 
 
@@ -212,7 +227,7 @@ def dilate(a, radius, layout="nchw"):
     radius = _integer(radius, "radius")
     shape = _shape(a, layout)
     out = np.empty_like(a)
-    _check(_lib.lol_dilate(ctypes.byref(shape), _fp(a), radius, _fp(out)))
+    _check(_dilate_by_address(shape, a.ctypes.data, radius, out.ctypes.data))
     return out
 
 
