@@ -25,8 +25,10 @@ struct EdgeParams {
 // indices, van Herk won from r = 3 on planes up to 256 wide, while on wide planes (1024), which
 // stream from beyond L2, the direct scan's sequential rows keep it ahead up to r = 4 (at r = 5 van
 // Herk took 0.75x of its time at 1024 x 1024, 0.91x at 512 x 512, before the direct scans rolled
-// and shared rows); with indices, from r = kDirectMaxRadiusIndexed + 1. On the Zen 3 machine, since
-// then, the rolling direct scans stay ahead up to r = 8 on planes of 4 MB and more (below).
+// and shared rows); with indices, from r = kDirectMaxRadiusIndexed + 1 (re-measured on the Zen 3
+// machine: direct with indices up to r = 4 took the loss at (32, 3, 64, 64) 1.00x at r = 3 and
+// 1.01-1.04x at r = 4, minima 1.03-1.07x). On the Zen 3 machine, since then, the rolling direct
+// scans stay ahead up to r = 8 on planes of 4 MB and more (below).
 // kDirectMaxRadius bounds every direct scan (and the unrolled window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
 inline constexpr int64_t kDirectMaxRadiusIndexed = 2;
