@@ -38,6 +38,31 @@ def _check(status):
         raise LolError(status, _lib.lol_last_error().decode("utf-8", "replace"))
 
 
+def _by_address(name, *argtypes):
+    """The library's function `name` once more, declared with these argument types: arrays as
+    addresses (ints), structs by reference. A call then makes no ctypes pointer objects (a few
+    microseconds each against tens for the library's work on a small frame)."""
+    function = _lib._FuncPtr((name, _lib))
+    function.restype = ctypes.c_int
+    function.argtypes = argtypes
+    return function
+
+
+_OPTIONS = ctypes.POINTER(_library.Options)
+_SHAPE = ctypes.POINTER(_library.Shape)
+_ADDRESS = ctypes.c_void_p
+# lol.edges and lol.dilate on these, with the option struct from the cache, against the ctypes
+# pointers they made before (both versions in one process, medians of 2000 interleaved calls):
+# lol.edges took 0.76x on a (1, 3, 64, 64) frame and 0.63x on (1, 1, 16, 16), lol.dilate
+# 0.83-0.90x and 0.75x.
+_edges_by_address = _by_address("lol_edges", _OPTIONS, _SHAPE, _ADDRESS, _ADDRESS)
+_dilate_by_address = _by_address("lol_dilate", _SHAPE, _ADDRESS, ctypes.c_int32, _ADDRESS)
+_loss_by_address = _by_address("lol_loss", _OPTIONS, _SHAPE, *[_ADDRESS] * 9)
+_light_cone_radius_by_address = _by_address(
+    "lol_light_cone_radius", _OPTIONS, ctypes.POINTER(_library.RadiusOptions), _SHAPE,
+    *[_ADDRESS] * 4)
+
+
 def version():
     return _lib.lol_version_string().decode()
 
@@ -165,13 +190,6 @@ def _new_gradient(dims):
     return out, out.ctypes.data
 
 
-# lol_loss once more, taking the arrays as addresses (ints), as _light_cone_radius_by_address.
-_loss_by_address = _lib._FuncPtr(("lol_loss", _lib))
-_loss_by_address.restype = ctypes.c_int
-_loss_by_address.argtypes = [ctypes.POINTER(_library.Options), ctypes.POINTER(_library.Shape)] + \
-    [ctypes.c_void_p] * 9
-
-
 def _loss(pred_dims, pred_address, prev_dims, prev_address, mask_dims, mask_address, radius,
           sigma, layout, options, value_address, new_gradient, per_sample):
     """loss on arrays already checked to be float32 and contiguous, given by their dimensions
@@ -195,20 +213,6 @@ def _loss(pred_dims, pred_address, prev_dims, prev_address, mask_dims, mask_addr
                             value_address, None if emerge is None else emerge.ctypes.data,
                             None if vanish is None else vanish.ctypes.data, gradient_address))
     return emerge, vanish, gradient
-
-
-# lol_edges and lol_dilate once more, taking the arrays as addresses (ints), as _loss_by_address,
-# with the option struct from the cache: a call builds no ctypes objects. Both versions in one
-# process, medians of 2000 interleaved calls: lol.edges took 0.76x on a (1, 3, 64, 64) frame and
-# 0.63x on (1, 1, 16, 16), lol.dilate 0.83-0.90x and 0.75x.
-_edges_by_address = _lib._FuncPtr(("lol_edges", _lib))
-_edges_by_address.restype = ctypes.c_int
-_edges_by_address.argtypes = [ctypes.POINTER(_library.Options), ctypes.POINTER(_library.Shape),
-                              ctypes.c_void_p, ctypes.c_void_p]
-_dilate_by_address = _lib._FuncPtr(("lol_dilate", _lib))
-_dilate_by_address.restype = ctypes.c_int
-_dilate_by_address.argtypes = [ctypes.POINTER(_library.Shape), ctypes.c_void_p, ctypes.c_int32,
-                               ctypes.c_void_p]
 
 
 def edges(x, layout="nchw", **options):
@@ -277,16 +281,6 @@ def _radius_options_cached(quantile, mask_threshold, symmetric, max_radius):
     key = (_key_of(quantile), _key_of(mask_threshold), _key_of(symmetric), _key_of(max_radius))
     return _cached(_radius_options_cache, _radius_options, key, quantile, mask_threshold,
                    symmetric, max_radius)
-
-
-# lol_light_cone_radius once more, taking the arrays as addresses (ints) and the structs by
-# reference, so that a call needs no ctypes pointer objects.
-_light_cone_radius_by_address = _lib._FuncPtr(("lol_light_cone_radius", _lib))
-_light_cone_radius_by_address.restype = ctypes.c_int
-_light_cone_radius_by_address.argtypes = [
-    ctypes.POINTER(_library.Options), ctypes.POINTER(_library.RadiusOptions),
-    ctypes.POINTER(_library.Shape), ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
-    ctypes.c_void_p]
 
 
 def _shape_of(dims, layout):
