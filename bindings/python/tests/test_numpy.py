@@ -38,7 +38,9 @@ def reference_dilate(a, r):
 
 
 def sprite_frames(rng, shape):
-    """Frames on a 1/64 grid (like 8-bit data), so that the Sobel sums are exact in float32."""
+    """Frames on a 1/64 grid (like 8-bit data), so that the Sobel sums are exact in float32. Not
+    test_torch's sprite_frames: these sprites reach full contrast, so that E = 1 occurs (with
+    those, the edge test's frames have none), and they need no torch."""
     b, c, h, w = shape
     x = np.full(shape, -1.0, np.float32)
     for k in range(b):
