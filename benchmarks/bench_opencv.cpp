@@ -22,6 +22,8 @@
 
 #include <lol/lol.hpp>
 
+#include "bench_data.hpp"
+
 namespace {
 
 [[noreturn]] void fail(const std::string& message) {
@@ -266,8 +268,7 @@ void bm_stream(benchmark::State& state) {
   const float* pb = b.data();
   float* pc = c.data();
   for (auto _ : state) {
-    for (int64_t i = 0; i < kCount; ++i)
-      pc[i] = pa[i] + pb[i];
+    lol_bench::stream_add(pa, pb, kCount, pc);
     benchmark::DoNotOptimize(pc);
     benchmark::ClobberMemory();
   }

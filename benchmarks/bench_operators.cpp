@@ -7,8 +7,9 @@
 #include <lol/lol.hpp>
 
 #include <map>
-#include <random>
 #include <vector>
+
+#include "bench_data.hpp"
 
 namespace {
 
@@ -21,33 +22,12 @@ int64_t count(const lol::Shape& s) {
   return s.batch * s.channels * s.height * s.width;
 }
 
-// Sprite-like frames: rectangles on a background, plus a little noise; cached per shape.
+// The sprite frames of bench_data.hpp, cached per shape and shift.
 const std::vector<float>& frames(int shape, int shift) {
   static std::map<std::pair<int, int>, std::vector<float>> cache;
   auto& x = cache[{shape, shift}];
-  if (!x.empty()) return x;
-  const lol::Shape& s = kShapes[shape];
-  std::mt19937 rng(static_cast<uint32_t>(shape + 1));
-  const int64_t h = s.height, w = s.width;
-  std::uniform_int_distribution<int64_t> pos(0, h - h / 8), size(h / 20 + 2, h / 5);
-  std::uniform_real_distribution<float> value(-1.0f, 1.0f);
-  std::normal_distribution<float> noise(0.0f, 0.02f);
-  x.assign(static_cast<size_t>(count(s)), -1.0f);
-  for (int64_t b = 0; b < s.batch; ++b) {
-    for (int k = 0; k < 6; ++k) {
-      const int64_t top = pos(rng), left = pos(rng), sh = size(rng), sw = size(rng);
-      for (int64_t c = 0; c < s.channels; ++c) {
-        const float v = value(rng);
-        for (int64_t i = top; i < top + sh && i < h; ++i) {
-          for (int64_t j = left + shift; j < left + shift + sw && j < w; ++j) {
-            x[static_cast<size_t>(((b * s.channels + c) * h + i) * w + j)] = v;
-          }
-        }
-      }
-    }
-  }
-  for (float& v : x)
-    v += noise(rng);
+  if (x.empty())
+    x = lol_bench::sprite_frames(kShapes[shape], static_cast<uint32_t>(shape + 1), shift);
   return x;
 }
 
