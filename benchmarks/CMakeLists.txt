@@ -6,6 +6,14 @@ add_executable(lol_bench bench_operators.cpp bench_estimators.cpp)
 target_link_libraries(lol_bench PRIVATE lol::lol benchmark::benchmark_main)
 lol_own_code(lol_bench)
 
+# The goals that compare lol with itself or the machine (threads, the streaming bound, the
+# dilation's flatness in r), timed in interleaved pairs.
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(lol_bench_pairs bench_pairs.cpp)
+target_link_libraries(lol_bench_pairs PRIVATE lol::lol CLI11::CLI11 nlohmann_json::nlohmann_json)
+lol_own_code(lol_bench_pairs)
+
 # lol against OpenCV 4.6 (dilation, the light-cone radius) and the streaming bound, when OpenCV is
 # installed (scripts/setup.sh installs it).
 find_package(OpenCV QUIET COMPONENTS core imgproc)

@@ -47,6 +47,11 @@ def main(directory, output):
     comparison = json.load(open(os.path.join(directory, "pytorch.json")))
     torch_rows = comparison["loss"]
     _, cv = benchmarks(os.path.join(directory, "opencv.json"))
+    # lol_bench_pairs: the goals that compare lol with itself or the machine, timed interleaved.
+    pairs_path = os.path.join(directory, "pairs.json")
+    pairs = {}
+    if os.path.exists(pairs_path):
+        pairs = {p["name"]: p for p in json.load(open(pairs_path))["pairs"]}
 
     def loss(t, shape, r, threads, grad):
         return suites[t].get(f"BM_Loss/shape:{shape}/r:{r}/threads:{threads}/grad:{grad}/real_time")
@@ -63,14 +68,26 @@ def main(directory, output):
               f"(lol through the Python binding, same process; the C++ suite: {lol_r4:.2f} ms) | "
               f"{'yes' if ratio >= 40 else 'no'} |")
     stream = cv.get("BM_Stream")
-    if stream:
+    suite_stream = f"{lol_r4:.2f} ms / {ms(stream):.3f} ms" if stream else ""
+    if "loss/stream" in pairs:
+        p = pairs["loss/stream"]
+        md.append(f"| ... within 10x of the streaming bound (c = a + b over the same bytes) | "
+                  f"{p['ratio']:.1f}x (in pairs: {p['a_ms']:.2f} ms / {p['b_ms']:.3f} ms; "
+                  f"the suites: {suite_stream}) | {'yes' if p['ratio'] <= 10 else 'no'} |")
+    elif stream:
         bound = ms(stream)
         md.append(f"| ... within 10x of the streaming bound (c = a + b over the same bytes) | "
-                  f"{lol_r4:.2f} ms / {bound:.3f} ms = {lol_r4 / bound:.0f}x | "
+                  f"{suite_stream} = {lol_r4 / bound:.0f}x | "
                   f"{'yes' if lol_r4 / bound <= 10 else 'no'} |")
     two = ms(loss(best, 0, 4, 2, 1))
-    md.append(f"| 2 threads >= 1.7x faster than 1 on that loss | {lol_r4:.2f} / {two:.2f} ms = "
-              f"{lol_r4 / two:.2f}x | {'yes' if lol_r4 / two >= 1.7 else 'no'} |")
+    if "loss/threads" in pairs:
+        p = pairs["loss/threads"]
+        md.append(f"| 2 threads >= 1.7x faster than 1 on that loss | {p['ratio']:.2f}x (in pairs: "
+                  f"{p['a_ms']:.2f} / {p['b_ms']:.2f} ms; the suite: {lol_r4:.2f} / {two:.2f} ms) | "
+                  f"{'yes' if p['ratio'] >= 1.7 else 'no'} |")
+    else:
+        md.append(f"| 2 threads >= 1.7x faster than 1 on that loss | {lol_r4:.2f} / {two:.2f} ms = "
+                  f"{lol_r4 / two:.2f}x | {'yes' if lol_r4 / two >= 1.7 else 'no'} |")
     worst = []
     for n in (64, 256, 1024):
         for r in (1, 2, 4, 8, 16, 32):
@@ -83,9 +100,16 @@ def main(directory, output):
                   f"{w[0]:.2f} (N = {w[1]}, r = {w[2]}) | {'yes' if w[0] <= 1 else 'no'} |")
         flat = [ms(cv[f"BM_Dilate_lol/{n}/32"]) / ms(cv[f"BM_Dilate_lol/{n}/1"])
                 for n in (64, 256, 1024) if f"BM_Dilate_lol/{n}/32" in cv]
-        md.append(f"| dilation flat in r: r = 32 within 1.5x of r = 1 | "
-                  f"{', '.join(f'{x:.1f}x' for x in flat)} (N = 64, 256, 1024) | "
-                  f"{'yes' if flat and max(flat) <= 1.5 else 'no'} |")
+        suite_flat = ", ".join(f"{x:.1f}x" for x in flat)
+        paired = [pairs[f"dilate/{n}"]["ratio"] for n in (64, 256, 1024) if f"dilate/{n}" in pairs]
+        if len(paired) == 3:
+            md.append(f"| dilation flat in r: r = 32 within 1.5x of r = 1 | "
+                      f"{', '.join(f'{x:.2f}x' for x in paired)} (N = 64, 256, 1024, in pairs; "
+                      f"the suite: {suite_flat}) | {'yes' if max(paired) <= 1.5 else 'no'} |")
+        else:
+            md.append(f"| dilation flat in r: r = 32 within 1.5x of r = 1 | "
+                      f"{suite_flat} (N = 64, 256, 1024) | "
+                      f"{'yes' if flat and max(flat) <= 1.5 else 'no'} |")
     for row in comparison.get("radius", []):
         if row["size"] == 64:
             ratio = row["torch_opencv_ms"] / row["lol_ms"]
@@ -93,6 +117,10 @@ def main(directory, output):
                       f"PyTorch-plus-OpenCV path | {row['torch_opencv_ms']:.3f} ms / "
                       f"{row['lol_ms']:.3f} ms = {ratio:.1f}x | {'yes' if ratio >= 10 else 'no'} |")
     md.append("")
+    if pairs:
+        md.append("The streaming bound, the threads and the flatness in r are read from "
+                  "`lol_bench_pairs`, which times each pair in interleaved rounds (below); the "
+                  "suites' figures, from runs minutes apart, are given beside them.\n")
 
     md.append("## The loss against PyTorch (CPU, autograd) and the streaming bound\n")
     md.append(open(os.path.join(directory, "pytorch.md")).read())
@@ -107,6 +135,18 @@ def main(directory, output):
         label = next((b.get("label") for b in suites[t].values() if b.get("label")), t)
         md.append(f"| {t}{'' if label == t else f' (ran as {label})'} | " + " | ".join(cells) + " |")
     md.append("")
+
+    if pairs:
+        info = json.load(open(pairs_path))
+        md.append("## Ratios timed in pairs (lol_bench_pairs)\n")
+        md.append("| pair | A | B | A (ms) | B (ms) | A / B |\n|---|---|---|---|---|---|")
+        for p in pairs.values():
+            md.append(f"| {p['name']} | {p['a']} | {p['b']} | {p['a_ms']:.4f} | {p['b_ms']:.4f} | "
+                      f"{p['ratio']:.2f} |")
+        md.append(f"\n{info['rounds']} rounds per pair, each timing A and B in an order drawn at "
+                  f"random; times are medians per call, A / B the median of the rounds' ratios; "
+                  f"lol {info['lol_version']} ({info['simd_target']}), one thread unless the pair "
+                  f"says otherwise\n")
 
     md.append(f"## Every benchmark of the suite ({best})\n")
     md.append("| benchmark | median | throughput |\n|---|---|---|")
