@@ -6,8 +6,8 @@ add_executable(lol_bench bench_operators.cpp bench_estimators.cpp)
 target_link_libraries(lol_bench PRIVATE lol::lol benchmark::benchmark_main)
 lol_own_code(lol_bench)
 
-# The goals that compare lol with itself or the machine (threads, the streaming bound, the
-# dilation's flatness in r), timed in interleaved pairs.
+# The goals that compare lol with itself, the machine or OpenCV (threads, the streaming bound, the
+# dilation's flatness in r, cv::dilate), timed in interleaved pairs.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(lol_bench_pairs bench_pairs.cpp)
@@ -22,4 +22,8 @@ if(OpenCV_FOUND)
   target_include_directories(lol_bench_opencv SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_link_libraries(lol_bench_opencv PRIVATE lol::lol benchmark::benchmark_main ${OpenCV_LIBS})
   lol_own_code(lol_bench_opencv)
+  # The pairs time lol's dilation against cv::dilate too.
+  target_include_directories(lol_bench_pairs SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(lol_bench_pairs PRIVATE ${OpenCV_LIBS})
+  target_compile_definitions(lol_bench_pairs PRIVATE LOL_BENCH_OPENCV=1)
 endif()

@@ -1,5 +1,5 @@
-// What the benchmarks share: the frames they time the loss on, and the loop that measures the
-// machine's streaming bound (lol_bench, lol_bench_opencv, lol_bench_pairs).
+// What the benchmarks share: the frames they time the loss on, the dilation's plane, and the loop
+// that measures the machine's streaming bound (lol_bench, lol_bench_opencv, lol_bench_pairs).
 #pragma once
 
 #include <lol/lol.hpp>
@@ -36,6 +36,21 @@ inline std::vector<float> sprite_frames(const lol::Shape& s, uint32_t seed, int6
   for (float& v : x)
     v += noise(rng);
   return x;
+}
+
+// One (n, n) plane of values drawn uniformly from [-1, 1]: the dilation's input.
+inline std::vector<float> random_plane(int64_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> value(-1.0f, 1.0f);
+  std::vector<float> a(static_cast<size_t>(n * n));
+  for (float& v : a)
+    v = value(rng);
+  return a;
+}
+
+// lol's dilation of that plane, on one thread.
+inline void dilate_lol(int64_t n, const float* a, int32_t r, float* out) {
+  lol::dilate({1, 1, n, n, lol::Layout::nchw}, a, r, out, /*num_threads=*/1);
 }
 
 // The streaming bound: c = a + b, what any pass that reads two arrays and writes a third costs at

@@ -9,7 +9,6 @@
 //   BM_Stream: c = a + b over three 1.57 MB float arrays (a (32, 3, 64, 64) tensor each), the
 //     machine's streaming bound.
 // Every pair is checked for exactly equal results before it is timed; a mismatch aborts the run.
-#include <cfloat>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -23,6 +22,7 @@
 #include <lol/lol.hpp>
 
 #include "bench_data.hpp"
+#include "opencv_dilate.hpp"
 
 namespace {
 
@@ -39,54 +39,13 @@ benchmark::Counter ns_per(double units) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Dilation of one plane.
+// Dilation of one plane (the calls and their check: opencv_dilate.hpp).
 
-std::vector<float> random_plane(int64_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> value(-1.0f, 1.0f);
-  std::vector<float> a(static_cast<size_t>(n * n));
-  for (float& v : a)
-    v = value(rng);
-  return a;
-}
-
-void dilate_lol(int64_t n, const float* a, int32_t r, float* out) {
-  lol::dilate({1, 1, n, n, lol::Layout::nchw}, a, r, out, /*num_threads=*/1);
-}
-
-cv::Mat square(int32_t r) {
-  return cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1));
-}
-
-void dilate_opencv(const cv::Mat& src, const cv::Mat& kernel, cv::Mat& dst) {
-  cv::dilate(src, dst, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
-             cv::morphologyDefaultBorderValue());
-}
-
-void expect_equal(const std::vector<float>& want, const float* got, const std::string& what) {
-  for (size_t p = 0; p < want.size(); ++p) {
-    if (!(got[p] == want[p])) {
-      fail(what + ": element " + std::to_string(p) + " is " + std::to_string(got[p]) +
-           ", lol gives " + std::to_string(want[p]));
-    }
-  }
-}
-
-// lol's output, against OpenCV's with its default border and with an explicit -FLT_MAX one.
-void check_dilate(int64_t n, int32_t r) {
-  cv::setNumThreads(1);
-  auto a = random_plane(n, 1);
-  std::vector<float> want(a.size()), got(a.size());
-  dilate_lol(n, a.data(), r, want.data());
-  const cv::Mat src(static_cast<int>(n), static_cast<int>(n), CV_32F, a.data());
-  cv::Mat dst(static_cast<int>(n), static_cast<int>(n), CV_32F, got.data());
-  const std::string what = "dilation N=" + std::to_string(n) + " r=" + std::to_string(r);
-  dilate_opencv(src, square(r), dst);
-  if (dst.ptr<float>() != got.data()) fail(what + ": cv::dilate reallocated its output");
-  expect_equal(want, got.data(), what + ", cv::dilate with the default border");
-  cv::dilate(src, dst, square(r), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(-FLT_MAX));
-  expect_equal(want, got.data(), what + ", cv::dilate with a -FLT_MAX border");
-}
+using lol_bench::check_dilate;
+using lol_bench::dilate_lol;
+using lol_bench::dilate_opencv;
+using lol_bench::random_plane;
+using lol_bench::square;
 
 void dilate_counters(benchmark::State& state, int64_t n) {
   state.SetBytesProcessed(state.iterations() * 2 * n * n * static_cast<int64_t>(sizeof(float)));

@@ -1,8 +1,10 @@
-// The performance goals that compare lol with itself or with the machine, timed in pairs
+// The performance goals that compare lol with itself, the machine or OpenCV, timed in pairs
 // (docs/performance.md, "Against the targets"):
 //   loss/threads   the loss with gradient at (32, 3, 64, 64), r = 4: 1 thread / 2 threads
 //   loss/stream    that loss on 1 thread / c = a + b over the same bytes (pred, prev, gradient)
 //   dilate/N       one (N, N) plane, 1 thread: r = 32 / r = 1, for N = 64, 256, 1024
+//   opencv/N/r     that plane: lol::dilate / cv::dilate, for r = 1, 2, 4, 8, 16, 32, when built
+//                  with OpenCV (the two checked equal first, as lol_bench_opencv does)
 // Each pair (A, B) is timed in rounds. A round times `calls` calls of A and as many of B, in an
 // order drawn at random, so that the machine's drifts (it is shared, and its speed moves from
 // minute to minute) fall on both alike. Each side's timed calls follow one untimed call of its
@@ -28,6 +30,9 @@
 #include <lol/lol.hpp>
 
 #include "bench_data.hpp"
+#if LOL_BENCH_OPENCV
+#include "opencv_dilate.hpp"
+#endif
 
 namespace {
 
@@ -121,24 +126,19 @@ void check_threads_agree(LossCase& loss) {
   }
 }
 
+// One (N, N) plane, lol_bench_opencv's timed one, and an output for each side.
 struct Plane {
   int64_t n;
-  std::vector<float> in, out;
-  explicit Plane(int64_t size) : n(size), in(static_cast<size_t>(size * size)), out(in.size()) {
-    std::mt19937 rng(static_cast<uint32_t>(size));
-    std::uniform_real_distribution<float> value(-1.0f, 1.0f);
-    for (float& v : in)
-      v = value(rng);
-  }
-  void dilate(int32_t r) {
-    lol::dilate({1, 1, n, n, lol::Layout::nchw}, in.data(), r, out.data(), 1);
-  }
+  std::vector<float> in, out, peer_out;
+  explicit Plane(int64_t size)
+      : n(size), in(lol_bench::random_plane(size, 2)), out(in.size()), peer_out(in.size()) {}
+  void dilate(int32_t r) { lol_bench::dilate_lol(n, in.data(), r, out.data()); }
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"lol's performance goals that compare lol with itself or the machine, in pairs"};
+  CLI::App app{"lol's performance goals that compare lol with itself, the machine or OpenCV"};
   int rounds = 301;
   std::string json_path;
   app.add_option("--rounds", rounds, "rounds per pair (odd, so that the median is one round)")
@@ -163,6 +163,22 @@ int main(int argc, char** argv) {
     pairs.push_back({"dilate/" + std::to_string(plane.n), "r = 32", "r = 1",
                      [&plane] { plane.dilate(32); }, [&plane] { plane.dilate(1); }});
   }
+#if LOL_BENCH_OPENCV
+  cv::setNumThreads(1);
+  for (Plane& plane : planes) {
+    const int side = static_cast<int>(plane.n);
+    const cv::Mat src(side, side, CV_32F, plane.in.data());
+    for (const int32_t r : {1, 2, 4, 8, 16, 32}) {
+      lol_bench::check_dilate(plane.n, r);
+      pairs.push_back({"opencv/" + std::to_string(plane.n) + "/" + std::to_string(r), "lol",
+                       "cv::dilate", [&plane, r] { plane.dilate(r); },
+                       [&plane, src, kernel = lol_bench::square(r)] {
+                         cv::Mat dst(src.rows, src.cols, CV_32F, plane.peer_out.data());
+                         lol_bench::dilate_opencv(src, kernel, dst);
+                       }});
+    }
+  }
+#endif
 
   std::mt19937 rng(20261220);
   nlohmann::json report = {{"lol_version", lol::version_string()},

@@ -94,10 +94,18 @@ def main(directory, output):
             a, b = cv.get(f"BM_Dilate_lol/{n}/{r}"), cv.get(f"BM_Dilate_opencv/{n}/{r}")
             if a and b:
                 worst.append((ms(a) / ms(b), n, r))
-    if worst:
+    paired_cv = [(pairs[f"opencv/{n}/{r}"]["ratio"], n, r) for n in (64, 256, 1024)
+                 for r in (1, 2, 4, 8, 16, 32) if f"opencv/{n}/{r}" in pairs]
+    if worst and paired_cv:
+        w, p = max(worst), max(paired_cv)
+        md.append(f"| dilation at least as fast as cv::dilate at every r | worst lol/OpenCV = "
+                  f"{p[0]:.2f} (N = {p[1]}, r = {p[2]}; in pairs; the suite's worst: {w[0]:.2f}, "
+                  f"N = {w[1]}, r = {w[2]}) | {'yes' if p[0] <= 1 else 'no'} |")
+    elif worst:
         w = max(worst)
         md.append(f"| dilation at least as fast as cv::dilate at every r | worst lol/OpenCV = "
                   f"{w[0]:.2f} (N = {w[1]}, r = {w[2]}) | {'yes' if w[0] <= 1 else 'no'} |")
+    if worst:
         flat = [ms(cv[f"BM_Dilate_lol/{n}/32"]) / ms(cv[f"BM_Dilate_lol/{n}/1"])
                 for n in (64, 256, 1024) if f"BM_Dilate_lol/{n}/32" in cv]
         suite_flat = ", ".join(f"{x:.1f}x" for x in flat)
@@ -118,9 +126,10 @@ def main(directory, output):
                       f"{row['lol_ms']:.3f} ms = {ratio:.1f}x | {'yes' if ratio >= 10 else 'no'} |")
     md.append("")
     if pairs:
-        md.append("The streaming bound, the threads and the flatness in r are read from "
-                  "`lol_bench_pairs`, which times each pair in interleaved rounds (below); the "
-                  "suites' figures, from runs minutes apart, are given beside them.\n")
+        md.append("The streaming bound, the threads, the dilation against cv::dilate and its "
+                  "flatness in r are read from `lol_bench_pairs`, which times each pair in "
+                  "interleaved rounds (below); the suites' figures, from runs seconds to minutes "
+                  "apart, are given beside them.\n")
 
     md.append("## The loss against PyTorch (CPU, autograd) and the streaming bound\n")
     md.append(open(os.path.join(directory, "pytorch.md")).read())
@@ -157,13 +166,16 @@ def main(directory, output):
     md.append("")
 
     md.append("## Dilation against OpenCV's cv::dilate (one float plane, 1 thread, ns per pixel)\n")
-    md.append("| N | r | lol | OpenCV | lol / OpenCV |\n|---|---|---|---|---|")
+    md.append("| N | r | lol | OpenCV | lol / OpenCV | lol / OpenCV, in pairs |\n"
+              "|---|---|---|---|---|---|")
     for n in (64, 256, 1024):
         for r in (1, 2, 4, 8, 16, 32):
             a, b = cv.get(f"BM_Dilate_lol/{n}/{r}"), cv.get(f"BM_Dilate_opencv/{n}/{r}")
             if a and b:
                 pa, pb = ms(a) * 1e6 / (n * n), ms(b) * 1e6 / (n * n)
-                md.append(f"| {n} | {r} | {pa:.2f} | {pb:.2f} | {pa / pb:.2f} |")
+                pair = pairs.get(f"opencv/{n}/{r}")
+                paired = f"{pair['ratio']:.2f}" if pair else "-"
+                md.append(f"| {n} | {r} | {pa:.2f} | {pb:.2f} | {pa / pb:.2f} | {paired} |")
     md.append("")
     md.append("## The light-cone radius against distance transforms\n")
     md.append("| transition | lol | lol's edges + OpenCV DIST_C | ratio |\n|---|---|---|---|")

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Regenerates docs/performance.md: lol's Google Benchmark suite once per SIMD target, the OpenCV
 # comparison (dilation, distance transform, streaming bound), the ratios timed in pairs
-# (lol_bench_pairs: threads, streaming bound, flatness in r), the PyTorch and SciPy comparisons
-# through the Python binding, all in this run on this machine. Takes about six minutes. The
-# repetitions of every benchmark are interleaved at random, so that the machine's slow drifts
-# (it is shared) fall on all of them alike and the ratios between them stay fair.
+# (lol_bench_pairs: threads, streaming bound, flatness in r, cv::dilate), the PyTorch and SciPy
+# comparisons through the Python binding, all in this run on this machine. Takes about six
+# minutes. The repetitions of every benchmark are interleaved at random, so that the machine's
+# slow drifts (it is shared) fall on all of them alike and the ratios between them stay fair.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -28,7 +28,8 @@ echo "== lol_bench_opencv"
   --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=true --benchmark_out="$out/opencv.json" \
   --benchmark_out_format=json >/dev/null
 echo "== lol_bench_pairs"
-# The goals that compare lol with itself or the machine, each pair timed in interleaved rounds.
+# The goals that compare lol with itself, the machine or OpenCV, each pair timed in interleaved
+# rounds.
 "$build/benchmarks/lol_bench_pairs" --json "$out/pairs.json" >"$out/pairs.txt"
 export PYTHONPATH="$PWD/bindings/python" LOL_LIBRARY="$PWD/$build/liblol.so"
 echo "== PyTorch comparison"
