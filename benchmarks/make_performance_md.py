@@ -47,11 +47,11 @@ def main(directory, output):
     comparison = json.load(open(os.path.join(directory, "pytorch.json")))
     torch_rows = comparison["loss"]
     _, cv = benchmarks(os.path.join(directory, "opencv.json"))
-    # lol_bench_pairs: the goals that compare lol with itself or the machine, timed interleaved.
+    # lol_bench_pairs: the goals that compare lol with itself, the machine or OpenCV, timed in
+    # interleaved rounds. Where it ran, those goals are read from it, the suites' figures beside.
     pairs_path = os.path.join(directory, "pairs.json")
-    pairs = {}
-    if os.path.exists(pairs_path):
-        pairs = {p["name"]: p for p in json.load(open(pairs_path))["pairs"]}
+    pairs_info = json.load(open(pairs_path)) if os.path.exists(pairs_path) else {"pairs": []}
+    pairs = {p["name"]: p for p in pairs_info["pairs"]}
 
     def loss(t, shape, r, threads, grad):
         return suites[t].get(f"BM_Loss/shape:{shape}/r:{r}/threads:{threads}/grad:{grad}/real_time")
@@ -59,71 +59,72 @@ def main(directory, output):
     # Targets of the performance issue.
     md.append("## Against the targets\n")
     md.append("| goal | measured | met |\n|---|---|---|")
+
+    def goal(label, measured, met):
+        md.append(f"| {label} | {measured} | {'yes' if met else 'no'} |")
+
     t1 = next(row for row in torch_rows if row["threads"] == 1 and row["r"] == 4)
     lol_r4 = ms(loss(best, 0, 4, 1, 1))
     # Both timed in the same process: PyTorch and lol through the Python binding.
     ratio = t1["careful_ms"] / t1["lol_ms"]
-    md.append(f"| loss + gradient (32, 3, 64, 64), r = 4, 1 thread: >= 40x the careful PyTorch "
-              f"version | {t1['careful_ms']:.1f} ms / {t1['lol_ms']:.2f} ms = {ratio:.1f}x "
-              f"(lol through the Python binding, same process; the C++ suite: {lol_r4:.2f} ms) | "
-              f"{'yes' if ratio >= 40 else 'no'} |")
+    goal("loss + gradient (32, 3, 64, 64), r = 4, 1 thread: >= 40x the careful PyTorch version",
+         f"{t1['careful_ms']:.1f} ms / {t1['lol_ms']:.2f} ms = {ratio:.1f}x (lol through the "
+         f"Python binding, same process; the C++ suite: {lol_r4:.2f} ms)", ratio >= 40)
+
+    label = "... within 10x of the streaming bound (c = a + b over the same bytes)"
     stream = cv.get("BM_Stream")
     suite_stream = f"{lol_r4:.2f} ms / {ms(stream):.3f} ms" if stream else ""
     if "loss/stream" in pairs:
         p = pairs["loss/stream"]
-        md.append(f"| ... within 10x of the streaming bound (c = a + b over the same bytes) | "
-                  f"{p['ratio']:.1f}x (in pairs: {p['a_ms']:.2f} ms / {p['b_ms']:.3f} ms; "
-                  f"the suites: {suite_stream}) | {'yes' if p['ratio'] <= 10 else 'no'} |")
+        goal(label, f"{p['ratio']:.1f}x (in pairs: {p['a_ms']:.2f} ms / {p['b_ms']:.3f} ms; "
+             f"the suites: {suite_stream})", p["ratio"] <= 10)
     elif stream:
-        bound = ms(stream)
-        md.append(f"| ... within 10x of the streaming bound (c = a + b over the same bytes) | "
-                  f"{suite_stream} = {lol_r4 / bound:.0f}x | "
-                  f"{'yes' if lol_r4 / bound <= 10 else 'no'} |")
+        goal(label, f"{suite_stream} = {lol_r4 / ms(stream):.0f}x", lol_r4 / ms(stream) <= 10)
+
+    label = "2 threads >= 1.7x faster than 1 on that loss"
     two = ms(loss(best, 0, 4, 2, 1))
     if "loss/threads" in pairs:
         p = pairs["loss/threads"]
-        md.append(f"| 2 threads >= 1.7x faster than 1 on that loss | {p['ratio']:.2f}x (in pairs: "
-                  f"{p['a_ms']:.2f} / {p['b_ms']:.2f} ms; the suite: {lol_r4:.2f} / {two:.2f} ms) | "
-                  f"{'yes' if p['ratio'] >= 1.7 else 'no'} |")
+        goal(label, f"{p['ratio']:.2f}x (in pairs: {p['a_ms']:.2f} / {p['b_ms']:.2f} ms; the "
+             f"suite: {lol_r4:.2f} / {two:.2f} ms)", p["ratio"] >= 1.7)
     else:
-        md.append(f"| 2 threads >= 1.7x faster than 1 on that loss | {lol_r4:.2f} / {two:.2f} ms = "
-                  f"{lol_r4 / two:.2f}x | {'yes' if lol_r4 / two >= 1.7 else 'no'} |")
-    worst = []
+        goal(label, f"{lol_r4:.2f} / {two:.2f} ms = {lol_r4 / two:.2f}x", lol_r4 / two >= 1.7)
+
+    label = "dilation at least as fast as cv::dilate at every r"
+    worst, paired_cv = [], []
     for n in (64, 256, 1024):
         for r in (1, 2, 4, 8, 16, 32):
             a, b = cv.get(f"BM_Dilate_lol/{n}/{r}"), cv.get(f"BM_Dilate_opencv/{n}/{r}")
             if a and b:
                 worst.append((ms(a) / ms(b), n, r))
-    paired_cv = [(pairs[f"opencv/{n}/{r}"]["ratio"], n, r) for n in (64, 256, 1024)
-                 for r in (1, 2, 4, 8, 16, 32) if f"opencv/{n}/{r}" in pairs]
+            if f"opencv/{n}/{r}" in pairs:
+                paired_cv.append((pairs[f"opencv/{n}/{r}"]["ratio"], n, r))
     if worst and paired_cv:
         w, p = max(worst), max(paired_cv)
-        md.append(f"| dilation at least as fast as cv::dilate at every r | worst lol/OpenCV = "
-                  f"{p[0]:.2f} (N = {p[1]}, r = {p[2]}; in pairs; the suite's worst: {w[0]:.2f}, "
-                  f"N = {w[1]}, r = {w[2]}) | {'yes' if p[0] <= 1 else 'no'} |")
+        goal(label, f"worst lol/OpenCV = {p[0]:.2f} (N = {p[1]}, r = {p[2]}; in pairs; the "
+             f"suite's worst: {w[0]:.2f}, N = {w[1]}, r = {w[2]})", p[0] <= 1)
     elif worst:
         w = max(worst)
-        md.append(f"| dilation at least as fast as cv::dilate at every r | worst lol/OpenCV = "
-                  f"{w[0]:.2f} (N = {w[1]}, r = {w[2]}) | {'yes' if w[0] <= 1 else 'no'} |")
-    if worst:
-        flat = [ms(cv[f"BM_Dilate_lol/{n}/32"]) / ms(cv[f"BM_Dilate_lol/{n}/1"])
-                for n in (64, 256, 1024) if f"BM_Dilate_lol/{n}/32" in cv]
-        suite_flat = ", ".join(f"{x:.1f}x" for x in flat)
-        paired = [pairs[f"dilate/{n}"]["ratio"] for n in (64, 256, 1024) if f"dilate/{n}" in pairs]
-        if len(paired) == 3:
-            md.append(f"| dilation flat in r: r = 32 within 1.5x of r = 1 | "
-                      f"{', '.join(f'{x:.2f}x' for x in paired)} (N = 64, 256, 1024, in pairs; "
-                      f"the suite: {suite_flat}) | {'yes' if max(paired) <= 1.5 else 'no'} |")
-        else:
-            md.append(f"| dilation flat in r: r = 32 within 1.5x of r = 1 | "
-                      f"{suite_flat} (N = 64, 256, 1024) | "
-                      f"{'yes' if flat and max(flat) <= 1.5 else 'no'} |")
+        goal(label, f"worst lol/OpenCV = {w[0]:.2f} (N = {w[1]}, r = {w[2]})", w[0] <= 1)
+
+    label = "dilation flat in r: r = 32 within 1.5x of r = 1"
+    flat = [ms(cv[f"BM_Dilate_lol/{n}/32"]) / ms(cv[f"BM_Dilate_lol/{n}/1"])
+            for n in (64, 256, 1024) if f"BM_Dilate_lol/{n}/32" in cv]
+    suite_flat = ", ".join(f"{x:.1f}x" for x in flat)
+    paired = [pairs[f"dilate/{n}"]["ratio"] for n in (64, 256, 1024) if f"dilate/{n}" in pairs]
+    if len(paired) == 3:
+        goal(label, f"{', '.join(f'{x:.2f}x' for x in paired)} (N = 64, 256, 1024, in pairs; "
+             f"the suite: {suite_flat})", max(paired) <= 1.5)
+    elif flat:
+        goal(label, f"{suite_flat} (N = 64, 256, 1024)", max(flat) <= 1.5)
+
     for row in comparison.get("radius", []):
         if row["size"] == 64:
             ratio = row["torch_opencv_ms"] / row["lol_ms"]
-            md.append(f"| the radius of a (1, 3, 64, 64) transition, edges included: >= 10x the "
-                      f"PyTorch-plus-OpenCV path | {row['torch_opencv_ms']:.3f} ms / "
-                      f"{row['lol_ms']:.3f} ms = {ratio:.1f}x | {'yes' if ratio >= 10 else 'no'} |")
+            goal("the radius of a (1, 3, 64, 64) transition, edges included: >= 10x the "
+                 "PyTorch-plus-OpenCV path",
+                 f"{row['torch_opencv_ms']:.3f} ms / {row['lol_ms']:.3f} ms = {ratio:.1f}x",
+                 ratio >= 10)
     md.append("")
     if pairs:
         md.append("The streaming bound, the threads, the dilation against cv::dilate and its "
@@ -146,16 +147,15 @@ def main(directory, output):
     md.append("")
 
     if pairs:
-        info = json.load(open(pairs_path))
         md.append("## Ratios timed in pairs (lol_bench_pairs)\n")
         md.append("| pair | A | B | A (ms) | B (ms) | A / B |\n|---|---|---|---|---|---|")
         for p in pairs.values():
             md.append(f"| {p['name']} | {p['a']} | {p['b']} | {p['a_ms']:.4f} | {p['b_ms']:.4f} | "
                       f"{p['ratio']:.2f} |")
-        md.append(f"\n{info['rounds']} rounds per pair, each timing A and B in an order drawn at "
-                  f"random; times are medians per call, A / B the median of the rounds' ratios; "
-                  f"lol {info['lol_version']} ({info['simd_target']}), one thread unless the pair "
-                  f"says otherwise\n")
+        md.append(f"\n{pairs_info['rounds']} rounds per pair, each timing A and B in an order "
+                  f"drawn at random; times are medians per call, A / B the median of the rounds' "
+                  f"ratios; lol {pairs_info['lol_version']} ({pairs_info['simd_target']}), one "
+                  f"thread unless the pair says otherwise\n")
 
     md.append(f"## Every benchmark of the suite ({best})\n")
     md.append("| benchmark | median | throughput |\n|---|---|---|")
