@@ -1,13 +1,17 @@
 #include "transition.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace lol::detail {
 
 int64_t quantile_rank(double q, int64_t total) noexcept {
-  // ceil(q n), forgiving q's float rounding: 0.3f * 10 is 3.0000001, and means the 3rd.
+  // ceil(q n), forgiving q's float rounding: 0.3f * 10 is 3.0000001, and means the 3rd. A float
+  // holds q to within 2^-24 of itself, so q n is forgiven twice that, but never half a rank or
+  // more: q = 1 is the n-th whatever n (a forgiveness of 1e-6 q n was a whole rank from n = 10^6).
   const double exact = q * static_cast<double>(total);
-  const auto rank = static_cast<int64_t>(std::ceil(exact - 1e-6 * exact));
+  const double slack = std::min(exact * 0x1p-23, 0.5);
+  const auto rank = static_cast<int64_t>(std::ceil(exact - slack));
   return rank < 1 ? 1 : (rank > total ? total : rank);
 }
 

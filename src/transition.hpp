@@ -18,7 +18,7 @@ int32_t quantile_distance(const kernels::KernelTable& k, const float* target,
                           const int32_t* distance, const float* mask, float mask_threshold,
                           int64_t n, int32_t cap, double q, int64_t* counts) noexcept;
 
-// ceil(q * total) clamped to [1, total], forgiving q's float rounding.
+// ceil(q * total) clamped to [1, total], forgiving q's float rounding (by under half a rank).
 int64_t quantile_rank(double q, int64_t total) noexcept;
 
 // One worker's buffers for one plane, carved from a workspace block of slots(h, w) 4-byte slots.

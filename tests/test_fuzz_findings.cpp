@@ -74,4 +74,21 @@ TEST(FuzzFindings, DilateBackwardOfNaNFramesRoutesEverySeedInsideThePlane) {
   }
 }
 
+// lol_fuzz_histogram (a 30-minute run): after adds and merges totalling 1 239 296 radii, the
+// largest once, quantile(1) returned the second largest. The rank ceil(q n) was taken less a
+// forgiveness of 1e-6 q n for q's float rounding, more than a whole rank from n = 10^6 on.
+TEST(FuzzFindings, QuantileOneIsTheLargestRadiusOfAMillionAndMore) {
+  lol_radius_histogram* h = nullptr;
+  ASSERT_EQ(lol_radius_histogram_create(&h), LOL_OK);
+  const std::vector<int32_t> many(1'239'295, 26), largest = {1'970'603'532};
+  ASSERT_EQ(lol_radius_histogram_add(h, many.data(), static_cast<int64_t>(many.size())), LOL_OK);
+  ASSERT_EQ(lol_radius_histogram_add(h, largest.data(), 1), LOL_OK);
+  int32_t r = 0;
+  ASSERT_EQ(lol_radius_histogram_quantile(h, 1.0f, &r), LOL_OK);
+  EXPECT_EQ(r, largest[0]);
+  ASSERT_EQ(lol_radius_histogram_quantile(h, 0.999999f, &r), LOL_OK);
+  EXPECT_EQ(r, 26) << "ceil(0.999999f n) = n - 1: the 1 239 295th";
+  lol_radius_histogram_destroy(h);
+}
+
 }  // namespace

@@ -457,4 +457,22 @@ TEST(RadiusHistogram, QuantilesMergeAndErrors) {
   EXPECT_EQ(a.total(), 11) << "a rejected batch adds nothing";
 }
 
+// The rank ceil(q n) forgives q's float rounding by less than a rank, whatever n. (A forgiveness
+// of 1e-6 q n was a whole rank from n = 10^6 on: q = 1 then missed the largest radius; the
+// fuzzer found it at n = 1 239 296.)
+TEST(RadiusHistogram, QuantileRanksHoldForLargeTotals) {
+  lol::RadiusHistogram h;
+  h.add_repeated(2, 1'239'295);
+  h.add(9);
+  EXPECT_EQ(h.quantile(1.0), 9) << "q = 1 is the largest whatever the total";
+  EXPECT_EQ(h.quantile(1.0f), 9);
+  lol::RadiusHistogram big;  // 4e9 + 1 radii: the 3e9 + 1st is the first 5
+  big.add_repeated(1, 3'000'000'000);
+  big.add_repeated(5, 1'000'000'000);
+  big.add(7);
+  EXPECT_EQ(big.quantile(1.0), 7);
+  EXPECT_EQ(big.quantile(0.75), 5) << "ceil(0.75 (4e9 + 1)) = 3e9 + 1";
+  EXPECT_EQ(big.quantile(0.5), 1);
+}
+
 }  // namespace
