@@ -149,10 +149,56 @@ LOL_ALWAYS_INLINE void window_max_four_indexed(Row row, int64_t first_row, int64
   });
 }
 
+// Row i of the direct row scan without indices, on a plane of h rows of w:
+// out[j] = max row[max(0, j-r) .. min(w-1, j+r)], kTaps = 2r + 1.
+//
+// On rows with a row above and below (so that reading r floats beyond either end stays inside
+// the plane) the taps are loaded straight from the row, and in the vectors at the two ends the
+// lanes beyond the row are set to -inf. Other rows are copied into pad (w + 2r floats, -inf
+// beyond the row's ends) first. Either way the same taps in the same order: the same bits.
+// Copying every row cost each vector a load and a store more: without it lol_dilate took
+// 0.79-0.89x at N = 64 and 256 and 0.72-0.79x at N = 1024 (r = 1, 2, 4 where direct), the loss
+// 0.97-0.99x. Copying just the ends into pad cost more than it saved (1.16-1.31x at N = 64), and
+// the indexed scan's loads straight from the row made the loss slower (below).
+template <int64_t kTaps>
+LOL_ALWAYS_INLINE void row_max_values(const float* a, int64_t h, int64_t w, int64_t i, float* out,
+                                      float* pad) noexcept {
+  constexpr int64_t r = (kTaps - 1) / 2;
+  const float* row = a + i * w;
+  if constexpr (V::width > 1) {
+    constexpr int64_t e = (r + V::width - 1) / V::width * V::width;  // outputs at each end
+    if (i > 0 && i + 1 < h && w >= 2 * e && w < kFloatIndexLimit) {
+      using O = V;
+      const auto width = O::set(static_cast<float>(w));
+      auto tap = [&](int64_t first) LOL_INLINE_LAMBDA {
+        const auto v = O::load(row + first);
+        if (first >= 0 && first + O::width <= w) return v;
+        const auto lane = O::iota() + O::set(static_cast<float>(first));
+        return O::select(O::both(lane >= O::set(0.0f), lane < width), v, O::set(kMinusInf));
+      };
+      auto edge_vector = [&](int64_t j) LOL_INLINE_LAMBDA {
+        auto best = tap(j - r);
+        for (int64_t k = 1; k < kTaps; ++k)
+          best = O::max(tap(j + k - r), best);
+        O::store(out + j, best);
+      };
+      for (int64_t j = 0; j < e; j += O::width)
+        edge_vector(j);
+      window_max<kTaps>([row](int64_t k) LOL_INLINE_LAMBDA { return row + e - r + k; }, w - 2 * e,
+                        out + e);
+      for (int64_t j = w - e; j < w; j += O::width)
+        edge_vector(j);
+      return;
+    }
+  }
+  copy_floats(row, w, pad + r);
+  window_max<kTaps>([pad](int64_t k) LOL_INLINE_LAMBDA { return pad + k; }, w, out);
+}
+
 // Row pass, direct, over the h rows of a: t[i][j] = max a[i][max(0, j-r) .. min(w-1, j+r)],
-// 1 <= r <= kDirectMaxRadius. pad holds w + 2r floats: each row is copied between -inf ends.
-// O::max(v, best) is v > best ? v : best: the earlier column wins ties. The window's length is
-// dispatched once per plane, not per row.
+// 1 <= r <= kDirectMaxRadius. pad holds w + 2r floats (with indices, two of them), -inf beyond
+// the row's ends. O::max(v, best) is v > best ? v : best: the earlier column wins ties. The
+// window's length is dispatched once per plane, not per row.
 inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, float* t,
                                float* argcol_plane, float* pad) noexcept {
   for (int64_t k = 0; k < r; ++k)
@@ -160,11 +206,8 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
   const int64_t span = 2 * r;
   if (!argcol_plane) {
     with_taps(span + 1, [&](auto taps) LOL_INLINE_LAMBDA {
-      for (int64_t i = 0; i < h; ++i) {
-        copy_floats(a + i * w, w, pad + r);
-        window_max<decltype(taps)::value>([pad](int64_t k) LOL_INLINE_LAMBDA { return pad + k; }, w,
-                                          t + i * w);
-      }
+      for (int64_t i = 0; i < h; ++i)
+        row_max_values<decltype(taps)::value>(a, h, w, i, t + i * w, pad);
     });
     return;
   }
@@ -191,7 +234,8 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
   }
   // With indices, row i + 1 is copied into a second pad while row i is scanned: the scan's loads
   // straddle the copy's stores, which cannot be forwarded while in flight. (Measured: this pays
-  // with indices, and costs without them.)
+  // with indices, and costs without them. Taking the taps straight from the row, as
+  // row_max_values does, made the loss 1.09-1.14x at r = 1 and 2.)
   float* pads[2] = {pad, pad + w + 2 * r};
   for (int64_t k = 0; k < r; ++k)
     pads[1][k] = pads[1][r + w + k] = kMinusInf;
@@ -308,11 +352,17 @@ inline void dilate_plane_rolling(const float* a, int64_t h, int64_t w, int64_t r
   const int64_t slots = 2 * rv + 4;  // the rows of four windows (only h of them are ever made)
   int64_t made = 0;                  // rows of row maxima made so far
   const float* window[2 * kDirectMaxRadius + 4];  // its rows in ascending order: the tie rule
+  for (int64_t k = 0; k < rh; ++k)
+    pad[k] = pad[rh + w + k] = kMinusInf;
   for (int64_t i = 0; i < h;) {
     const bool four = i >= rv && i + 3 + rv <= h - 1;  // four whole windows
     const int64_t lo = max_i64(i - rv, 0), hi = min_i64(i + (four ? 3 : 0) + rv, h - 1);
-    for (; made <= hi; ++made)
-      dilate_rows_direct(a + made * w, 1, w, rh, ring + (made % slots) * ring_stride, nullptr, pad);
+    for (; made <= hi; ++made) {
+      with_taps(2 * rh + 1, [&](auto taps) LOL_INLINE_LAMBDA {
+        row_max_values<decltype(taps)::value>(a, h, w, made, ring + (made % slots) * ring_stride,
+                                              pad);
+      });
+    }
     for (int64_t k = lo; k <= hi; ++k)
       window[k - lo] = ring + (k % slots) * ring_stride;
     auto row = [&](int64_t k) LOL_INLINE_LAMBDA { return window[k]; };
