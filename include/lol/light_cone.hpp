@@ -43,7 +43,8 @@ class LOL_API RadiusHistogram {
   void add(const int32_t* radii, int64_t count);     // every radius >= 0
   void add_repeated(int32_t radius, int64_t times);  // radius >= 0, times >= 0
   void merge(const RadiusHistogram& other);
-  // The smallest r with at least ceil(q * total) radii <= r; q in (0, 1]; 0 when empty.
+  // The smallest r with at least ceil(q * total) radii <= r; q in (0, 1]; 0 when empty. q's float
+  // rounding is forgiven by under half a rank (0.3f of 10 is the 3rd; q = 1 is the largest).
   int32_t quantile(double q) const;
   int64_t total() const { return total_; }
   int64_t count(int32_t radius) const;

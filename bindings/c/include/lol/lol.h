@@ -167,7 +167,8 @@ LOL_API int lol_radius_histogram_add(lol_radius_histogram* histogram, const int3
                                      int64_t count); /* radii >= 0; count >= 0 */
 LOL_API int lol_radius_histogram_merge(lol_radius_histogram* into,
                                        const lol_radius_histogram* from);
-/* The smallest r with at least ceil(q * total) radii <= r (0 when empty); q in (0, 1]. */
+/* The smallest r with at least ceil(q * total) radii <= r (0 when empty); q in (0, 1]. q's float
+   rounding is forgiven by under half a rank (0.3f of 10 is the 3rd; q = 1 is the largest). */
 LOL_API int lol_radius_histogram_quantile(const lol_radius_histogram* histogram, float q,
                                           int32_t* radius);
 LOL_API int lol_radius_histogram_total(const lol_radius_histogram* histogram, int64_t* total);
