@@ -201,8 +201,8 @@ LOL_ALWAYS_INLINE void row_max_values(const float* a, int64_t h, int64_t w, int6
 // window's length is dispatched once per plane, not per row.
 inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, float* t,
                                float* argcol_plane, float* pad) noexcept {
-  for (int64_t k = 0; k < r; ++k)
-    pad[k] = pad[r + w + k] = kMinusInf;
+  fill_floats(kMinusInf, r, pad);
+  fill_floats(kMinusInf, r, pad + r + w);
   const int64_t span = 2 * r;
   if (!argcol_plane) {
     with_taps(span + 1, [&](auto taps) LOL_INLINE_LAMBDA {
@@ -237,8 +237,8 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
   // with indices, and costs without them. Taking the taps straight from the row, as
   // row_max_values does, made the loss 1.09-1.14x at r = 1 and 2.)
   float* pads[2] = {pad, pad + w + 2 * r};
-  for (int64_t k = 0; k < r; ++k)
-    pads[1][k] = pads[1][r + w + k] = kMinusInf;
+  fill_floats(kMinusInf, r, pads[1]);
+  fill_floats(kMinusInf, r, pads[1] + r + w);
   copy_floats(a, w, pads[0] + r);
   with_taps(span + 1, [&](auto taps) LOL_INLINE_LAMBDA {
     for (int64_t i = 0; i < h; ++i) {
@@ -352,8 +352,8 @@ inline void dilate_plane_rolling(const float* a, int64_t h, int64_t w, int64_t r
   const int64_t slots = 2 * rv + 4;  // the rows of four windows (only h of them are ever made)
   int64_t made = 0;                  // rows of row maxima made so far
   const float* window[2 * kDirectMaxRadius + 4];  // its rows in ascending order: the tie rule
-  for (int64_t k = 0; k < rh; ++k)
-    pad[k] = pad[rh + w + k] = kMinusInf;
+  fill_floats(kMinusInf, rh, pad);
+  fill_floats(kMinusInf, rh, pad + rh + w);
   for (int64_t i = 0; i < h;) {
     const bool four = i >= rv && i + 3 + rv <= h - 1;  // four whole windows
     const int64_t lo = max_i64(i - rv, 0), hi = min_i64(i + (four ? 3 : 0) + rv, h - 1);
