@@ -455,6 +455,47 @@ struct IndexedChain {
   }
 };
 
+// van_herk_group's windows when each reaches an end of the column (2r >= n - 1): out[i] is
+// G[i + r] = max t[0 .. i + r] for i <= n - 1 - r, S[i - r] = max t[i - r .. n - 1] for i >= r,
+// and between those (when 2r > n - 1) the whole column's maximum. One sweep runs G forward and S
+// backward side by side and writes each output once, with no S buffer: per pixel two loads, two
+// max and a store, against van Herk's three loads and two stores (lol_dilate of a 64 x 64 plane at
+// r = 32 took 0.62x). G keeps the earlier row on ties and S takes it, so both give the first row,
+// as van Herk's blocks do.
+template <class Chain, int64_t Group>
+inline void van_herk_group_wide(const float* t, int64_t n, int64_t stride, int64_t r, float* out,
+                                float* out_index, int64_t out_stride) noexcept {
+  using O = typename Chain::O;
+  auto input = [&](int64_t row, int64_t c) {
+    return Chain::input(t + row * stride + c * O::width, index_bits(row));
+  };
+  auto put = [&](int64_t i, int64_t c, const Chain& x) {
+    const int64_t at = i * out_stride + c * O::width;
+    x.store_output(out + at, out_index ? out_index + at : nullptr);
+  };
+  Chain s[Group], g[Group];
+  for (int64_t c = 0; c < Group; ++c) {
+    g[c] = input(0, c);
+    s[c] = input(n - 1, c);
+  }
+  for (int64_t q = 0; q < n; ++q) {
+    for (int64_t c = 0; c < Group; ++c) {
+      if (q > 0) {
+        g[c].forward(input(q, c));
+        s[c].backward(input(n - 1 - q, c));
+      }
+      if (q >= r) {
+        put(q - r, c, g[c]);
+        put(n - 1 - q + r, c, s[c]);
+      }
+    }
+  }
+  for (int64_t i = n - r; i < r; ++i) {
+    for (int64_t c = 0; c < Group; ++c)
+      put(i, c, g[c]);
+  }
+}
+
 // `Group` vectors of Chain::O side by side (independent chains). suffix holds
 // 2 Chain::parts min(k, n) rows of Group * O::width floats; out_index is ignored without indices.
 template <class Chain, int64_t Group>
@@ -557,13 +598,24 @@ inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r,
   }
 }
 
+template <class Chain, int64_t Group, bool Wide>
+inline void van_herk_sweep(const float* t, int64_t n, int64_t stride, int64_t r, float* out,
+                           float* out_index, int64_t out_stride, float* suffix) noexcept {
+  if constexpr (Wide) {
+    van_herk_group_wide<Chain, Group>(t, n, stride, r, out, out_index, out_stride);
+  } else {
+    van_herk_group<Chain, Group>(t, n, stride, r, out, out_index, out_stride, suffix);
+  }
+}
+
 static_assert(4 * V::width <= kVanHerkGroupFloats, "van Herk's groups fit its scratch");
 
 // van_herk_group over the w columns of a strip: four vectors at a time, then two, then one, then
 // single lanes. suffix: 2 Chain::parts min(2r + 1, n) kVanHerkGroupFloats floats. Two side by
 // side are the row pass's 16-row strips on AVX2: one vector at a time, each sweep waited on its
 // own chains (Zen 3: the value-only dilation at r = 8-32 took 0.77-0.93x with pairs).
-template <template <class> class Chain>
+// Wide: every window reaches an end of the column (van_herk_group_wide).
+template <template <class> class Chain, bool Wide>
 inline void van_herk_columns(const float* t, int64_t n, int64_t w, int64_t stride, int64_t r,
                              float* out, float* out_index, int64_t out_stride,
                              float* suffix) noexcept {
@@ -571,43 +623,48 @@ inline void van_herk_columns(const float* t, int64_t n, int64_t w, int64_t strid
   int64_t c = 0;
   if constexpr (V::width > 1) {
     for (; c + 4 * V::width <= w; c += 4 * V::width) {
-      van_herk_group<Chain<V>, 4>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
-                                  suffix);
+      van_herk_sweep<Chain<V>, 4, Wide>(t + c, n, stride, r, out + c, index_at_column(c),
+                                        out_stride, suffix);
     }
     for (; c + 2 * V::width <= w; c += 2 * V::width) {
-      van_herk_group<Chain<V>, 2>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
-                                  suffix);
+      van_herk_sweep<Chain<V>, 2, Wide>(t + c, n, stride, r, out + c, index_at_column(c),
+                                        out_stride, suffix);
     }
     for (; c + V::width <= w; c += V::width) {
-      van_herk_group<Chain<V>, 1>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
-                                  suffix);
+      van_herk_sweep<Chain<V>, 1, Wide>(t + c, n, stride, r, out + c, index_at_column(c),
+                                        out_stride, suffix);
     }
     if (overlap_tail(c, w)) {
       // The last columns in one more vector, moved back to end at w: the columns it does again
       // get the same bits again (each column's chains are its own).
       c = w - V::width;
-      van_herk_group<Chain<V>, 1>(t + c, n, stride, r, out + c, index_at_column(c), out_stride,
-                                  suffix);
+      van_herk_sweep<Chain<V>, 1, Wide>(t + c, n, stride, r, out + c, index_at_column(c),
+                                        out_stride, suffix);
       return;
     }
   }
   for (; c + 4 <= w; c += 4) {
-    van_herk_group<Chain<ScalarOps>, 4>(t + c, n, stride, r, out + c, index_at_column(c),
-                                        out_stride, suffix);
+    van_herk_sweep<Chain<ScalarOps>, 4, Wide>(t + c, n, stride, r, out + c, index_at_column(c),
+                                              out_stride, suffix);
   }
   for (; c < w; ++c) {
-    van_herk_group<Chain<ScalarOps>, 1>(t + c, n, stride, r, out + c, index_at_column(c),
-                                        out_stride, suffix);
+    van_herk_sweep<Chain<ScalarOps>, 1, Wide>(t + c, n, stride, r, out + c, index_at_column(c),
+                                              out_stride, suffix);
   }
 }
 
 // With indices into out_index when it is not null.
 inline void van_herk(const float* t, int64_t n, int64_t w, int64_t stride, int64_t r, float* out,
                      float* out_index, int64_t out_stride, float* suffix) noexcept {
-  if (out_index) {
-    van_herk_columns<IndexedChain>(t, n, w, stride, r, out, out_index, out_stride, suffix);
+  const bool wide = 2 * r >= n - 1;
+  if (out_index && wide) {
+    van_herk_columns<IndexedChain, true>(t, n, w, stride, r, out, out_index, out_stride, suffix);
+  } else if (out_index) {
+    van_herk_columns<IndexedChain, false>(t, n, w, stride, r, out, out_index, out_stride, suffix);
+  } else if (wide) {
+    van_herk_columns<ValueChain, true>(t, n, w, stride, r, out, nullptr, out_stride, suffix);
   } else {
-    van_herk_columns<ValueChain>(t, n, w, stride, r, out, nullptr, out_stride, suffix);
+    van_herk_columns<ValueChain, false>(t, n, w, stride, r, out, nullptr, out_stride, suffix);
   }
 }
 
