@@ -399,9 +399,9 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
-// Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 8
-// (kDirectMaxRadiusValuesHuge), with unrolled windows of up to 17 taps, and van Herk takes over
-// from r = 9; with indices (the backward's forward pass) the direct scans run up to r = 6.
+// Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 6
+// (kDirectMaxRadiusValuesHuge), and van Herk takes over from r = 7; with indices (the backward's
+// forward pass) the direct scans run up to r = 7, with unrolled windows of 15 taps.
 TEST(DilateRolling, HugePlanesMatchBruteForceBitwise) {
   const Dims d{1, 1, 1024, 1025};
   for (const Kind kind : {Kind::random, Kind::signed_zero}) {
