@@ -263,12 +263,12 @@ std::vector<float> MakeSeed(const Dims& d, uint32_t seed) {
 
 std::vector<int32_t> RadiiFor(const Dims& d) {
   const int32_t m = static_cast<int32_t>(std::max(d.height, d.width));
-  // Around m / 2 a window reaches one end of the row or column or both (2r >= n - 1), van
-  // Herk's sweep of its own there.
-  std::vector<int32_t> radii = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 16, (m - 3) / 2, (m - 1) / 2,
-                                m / 2, (m + 1) / 2, 3 * m / 4, m - 2, m - 1, m, m + 3, kMaxRadius};
-  radii.erase(std::remove_if(radii.begin(), radii.end(), [](int32_t r) { return r < 0; }),
-              radii.end());
+  std::vector<int32_t> radii = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 16, m - 1, m, m + 3, kMaxRadius};
+  // Around m / 2 a window reaches one end of the row or column or both (2r >= n - 1), where van
+  // Herk has a sweep of its own (van_herk_group_wide).
+  for (const int32_t r : {(m - 3) / 2, (m - 1) / 2, m / 2, (m + 1) / 2, 3 * m / 4, m - 2}) {
+    if (r >= 0) radii.push_back(r);
+  }
   std::sort(radii.begin(), radii.end());
   radii.erase(std::unique(radii.begin(), radii.end()), radii.end());
   return radii;
