@@ -496,16 +496,16 @@ inline void van_herk_group_wide(const float* t, int64_t n, int64_t stride, int64
   }
 }
 
-// `Group` vectors of Chain::O side by side (independent chains). suffix holds
-// 2 Chain::parts min(k, n) rows of Group * O::width floats; out_index is ignored without indices.
+// `Group` vectors of Chain::O side by side (independent chains), for 2r < n - 1 (the wider
+// windows are van_herk_group_wide's), so that a block is shorter than the column. suffix holds
+// 2 Chain::parts (2r + 1) rows of Group * O::width floats; out_index is ignored without indices.
 template <class Chain, int64_t Group>
 inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r, float* out,
                            float* out_index, int64_t out_stride, float* suffix) noexcept {
   using O = typename Chain::O;
   constexpr int64_t kWidth = Group * O::width;
   const int64_t k = 2 * r + 1;
-  const int64_t block_rows = min_i64(k, n);
-  const int64_t part_stride = block_rows * kWidth;
+  const int64_t part_stride = k * kWidth;
   float* buffers[2] = {suffix, suffix + Chain::parts * part_stride};
   auto real = [&](int64_t j) { return j >= r && j < r + n; };
   auto input = [&](int64_t j, int64_t c) {
@@ -522,7 +522,7 @@ inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r,
     x.store_output(out + at, out_index ? out_index + at : nullptr);
   };
   Chain s[Group], g[Group];
-  // Block 0's S, backward (only its rows q < n are ever read).
+  // Block 0's S, backward.
   for (int64_t c = 0; c < Group; ++c)
     s[c] = g[c] = Chain::minus_inf();
   for (int64_t q = k - 1; q >= 0; --q) {
@@ -530,10 +530,8 @@ inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r,
       for (int64_t c = 0; c < Group; ++c)
         s[c].backward(input(q, c));
     }
-    if (q < n) {
-      for (int64_t c = 0; c < Group; ++c)
-        s_put(buffers[0], q, c, s[c]);
-    }
+    for (int64_t c = 0; c < Group; ++c)
+      s_put(buffers[0], q, c, s[c]);
   }
   for (int64_t c = 0; c < Group; ++c)
     put(0, c, s[c]);  // output 0 fills block 0: S alone
