@@ -399,8 +399,8 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
-// Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 6
-// (kDirectMaxRadiusValuesHuge), and van Herk takes over from r = 7; with indices (the backward's
+// Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 5
+// (kDirectMaxRadiusValuesHuge), and van Herk takes over from r = 6; with indices (the backward's
 // forward pass) the direct scans run up to r = 7, with unrolled windows of 15 taps.
 TEST(DilateRolling, HugePlanesMatchBruteForceBitwise) {
   const Dims d{1, 1, 1024, 1025};
@@ -408,7 +408,7 @@ TEST(DilateRolling, HugePlanesMatchBruteForceBitwise) {
     const uint32_t seed = 17 + static_cast<uint32_t>(kind);
     const std::vector<float> a = MakeData(d, kind, seed);
     const std::vector<float> grad_out = MakeSeed(d, seed + 1);
-    for (const int32_t r : {6, 7, 8, 9}) {
+    for (const int32_t r : {5, 6, 7, 8}) {
       SCOPED_TRACE(std::string(KindName(kind)) + ", radius " + std::to_string(r));
       const Reference ref = RefDilate(d, a, r, grad_out);
       const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);

@@ -28,7 +28,7 @@ struct EdgeParams {
 // and shared rows); with indices, from r = kDirectMaxRadiusIndexed + 1 (re-measured on the Zen 3
 // machine: direct with indices up to r = 4 took the loss at (32, 3, 64, 64) 1.00x at r = 3 and
 // 1.01-1.04x at r = 4, minima 1.03-1.07x). On the Zen 3 machine, since then, the rolling direct
-// scans stayed ahead up to r = 8 on planes of 4 MB and more; on the Zen 5 machine up to r = 6
+// scans stayed ahead up to r = 8 on planes of 4 MB and more; on the Zen 5 machine up to r = 5
 // (below).
 // kDirectMaxRadius bounds every direct scan (and the unrolled window lengths).
 inline constexpr int64_t kDirectMaxRadius = 12;
@@ -46,9 +46,9 @@ inline constexpr int64_t kDirectMaxRadiusValuesWide = 4;  // planes 256 wide or 
 // about 1.0x at r = 10 and 1.35-1.5x at r = 12; at 1024 x 256 (1 MB) 1.1x at r = 6 already
 // (lol_dilate of the two builds side by side, min and median of 60-150 interleaved calls). On the
 // Zen 5 machine (1 MB of L2 per core), at 1024 x 1024, van Herk took 0.69-0.76x the direct scans'
-// time at r = 8, 0.83-0.88x at r = 7, 0.95-1.07x at r = 6 and 1.02-1.10x at r = 5 (medians of 41
+// time at r = 8, 0.83-0.88x at r = 7, 0.90-0.95x at r = 6 and 1.02-1.10x at r = 5 (medians of 41-81
 // interleaved calls, each build first in one run and second in the other).
-inline constexpr int64_t kDirectMaxRadiusValuesHuge = 6;
+inline constexpr int64_t kDirectMaxRadiusValuesHuge = 5;
 // The same planes with indices (pred's dilation in the loss, the dilation's backward): the loss
 // at (1, 3, 1024, 1024) took 0.83-0.89x at r = 3 and 4, 0.88-0.90x at r = 5, 0.93-0.97x at r = 6
 // and 0.98-1.0x at r = 8 with the direct scans (lol_loss of the builds side by side, medians of
