@@ -18,17 +18,18 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   auto smaller = [](int64_t a, int64_t b) { return a < b ? a : b; };
   auto larger = [](int64_t a, int64_t b) { return a > b ? a : b; };
   // Van Herk (dilate_plane, with or without indices: sized for with): two blocks of backward
-  // maxima and their indices (at most `rows` rows each) for a group of columns, and for the row
-  // pass three transposed strips (input, maxima, indices).
+  // maxima and their indices (2r + 1 rows each) for a group of columns, unless every window
+  // reaches an end of its pass (2r >= n - 1, van_herk_group_wide, which needs none), and for the
+  // row pass three transposed strips (input, maxima, indices).
   const int64_t direct_max =
       smaller(direct_max_radius(height, width, false), direct_max_radius(height, width, true));
+  auto blocks = [](int64_t r, int64_t n) {
+    return 2 * r >= n - 1 ? 0 : 4 * (2 * r + 1) * kVanHerkGroupFloats;
+  };
   int64_t van_herk = 0;
-  if (vertical > direct_max) {
-    van_herk = 4 * smaller(2 * vertical + 1, height) * kVanHerkGroupFloats;
-  }
+  if (vertical > direct_max) van_herk = blocks(vertical, height);
   if (horizontal > direct_max) {
-    van_herk = larger(van_herk, 4 * smaller(2 * horizontal + 1, width) * kVanHerkGroupFloats +
-                                    3 * kVanHerkRowStrip * width);
+    van_herk = larger(van_herk, blocks(horizontal, width) + 3 * kVanHerkRowStrip * width);
   }
   // The row maxima (rows padded by kVanHerkRowPad), the direct scans' row buffers, van Herk's.
   return height * (width + kVanHerkRowPad) + 6 * width + 2 * kDirectMaxRadius + van_herk;

@@ -609,10 +609,10 @@ inline void van_herk_sweep(const float* t, int64_t n, int64_t stride, int64_t r,
 static_assert(4 * V::width <= kVanHerkGroupFloats, "van Herk's groups fit its scratch");
 
 // van_herk_group over the w columns of a strip: four vectors at a time, then two, then one, then
-// single lanes. suffix: 2 Chain::parts min(2r + 1, n) kVanHerkGroupFloats floats. Two side by
-// side are the row pass's 16-row strips on AVX2: one vector at a time, each sweep waited on its
-// own chains (Zen 3: the value-only dilation at r = 8-32 took 0.77-0.93x with pairs).
-// Wide: every window reaches an end of the column (van_herk_group_wide).
+// single lanes. suffix: 2 Chain::parts (2r + 1) kVanHerkGroupFloats floats (none when Wide). Two
+// side by side are the row pass's 16-row strips on AVX2: one vector at a time, each sweep waited on
+// its own chains (Zen 3: the value-only dilation at r = 8-32 took 0.77-0.93x with pairs). Wide:
+// every window reaches an end of the column (van_herk_group_wide).
 template <template <class> class Chain, bool Wide>
 inline void van_herk_columns(const float* t, int64_t n, int64_t w, int64_t stride, int64_t r,
                              float* out, float* out_index, int64_t out_stride,
