@@ -463,8 +463,9 @@ struct IndexedChain {
 // r = 32 took 0.62x). G keeps the earlier row on ties and S takes it, so both give the first row,
 // as van Herk's blocks do.
 template <class Chain, int64_t Group>
-inline void van_herk_group_wide(const float* t, int64_t n, int64_t stride, int64_t r, float* out,
-                                float* out_index, int64_t out_stride) noexcept {
+__attribute__((noinline)) inline void van_herk_group_wide(const float* t, int64_t n, int64_t stride,
+                                                          int64_t r, float* out, float* out_index,
+                                                          int64_t out_stride) noexcept {
   using O = typename Chain::O;
   auto input = [&](int64_t row, int64_t c) {
     return Chain::input(t + row * stride + c * O::width, index_bits(row));
@@ -496,37 +497,112 @@ inline void van_herk_group_wide(const float* t, int64_t n, int64_t stride, int64
   }
 }
 
+// The addressing of van_herk_group's sweeps: p[j] = t[j - r] (rows `stride` apart), the S
+// buffers' rows of Group vectors (Chain::parts buffers of (2r + 1) rows, part_stride() apart) and
+// the output rows.
+template <class Chain, int64_t Group>
+struct VanHerkRows {
+  using O = typename Chain::O;
+  static constexpr int64_t kWidth = Group * O::width;
+  const float* t;
+  int64_t stride, r;
+  float* out;
+  float* out_index;  // null without indices
+  int64_t out_stride;
+
+  int64_t part_stride() const noexcept { return (2 * r + 1) * kWidth; }
+  Chain input(int64_t j, int64_t c) const noexcept {
+    return Chain::input(t + (j - r) * stride + c * O::width, index_bits(j - r));
+  }
+  Chain s_at(const float* buffer, int64_t q, int64_t c) const noexcept {
+    return Chain::load(buffer + q * kWidth + c * O::width, part_stride());
+  }
+  void s_put(float* buffer, int64_t q, int64_t c, const Chain& x) const noexcept {
+    x.store(buffer + q * kWidth + c * O::width, part_stride());
+  }
+  void put(int64_t i, int64_t c, const Chain& x) const noexcept {
+    const int64_t at = i * out_stride + c * O::width;
+    x.store_output(out + at, out_index ? out_index + at : nullptr);
+  }
+};
+
+// One sweep of van_herk_group whose block (rows next = start + k .. next + k - 1 of p) crosses
+// the plane's end: G and S each in ranges of q with no check per row. p[next + q] is real for
+// q < real_rows; G's outputs are start + 1 .. start + g_outputs; S's rows below n - next are
+// stored. The same operations in the same order as one sweep with a check per row: the same
+// bits. Checked sweeps cost about 1.5x the inner ones per row (half the outputs at 256 x 256,
+// r = 32), and out of line, so that the inner sweeps' registers stay as they were (inlined, the
+// 64 x 64 dilation at r = 3 took 1.10x).
+template <class Chain, int64_t Group>
+__attribute__((noinline)) void van_herk_block_at_end(const VanHerkRows<Chain, Group> rows,
+                                                     int64_t n, int64_t start, const float* s_this,
+                                                     float* s_next) noexcept {
+  const int64_t r = rows.r;
+  auto input = [&](int64_t j, int64_t c) { return rows.input(j, c); };
+  auto s_at = [&](const float* buffer, int64_t q, int64_t c) { return rows.s_at(buffer, q, c); };
+  auto s_put = [&](float* buffer, int64_t q, int64_t c, const Chain& x) {
+    rows.s_put(buffer, q, c, x);
+  };
+  auto put = [&](int64_t i, int64_t c, const Chain& x) { rows.put(i, c, x); };
+  const int64_t k = 2 * r + 1, next = start + k;
+  const int64_t real_rows = r + n - next;
+  const int64_t g_outputs = min_i64(k - 1, n - 1 - start);
+  const int64_t g_real = max_i64(0, min_i64(real_rows, g_outputs));
+  Chain s[Group], g[Group];
+  for (int64_t c = 0; c < Group; ++c)
+    g[c] = Chain::minus_inf();
+  for (int64_t q = 0; q < g_real; ++q) {
+    for (int64_t c = 0; c < Group; ++c) {
+      if (q == 0)
+        g[c] = input(next, c);
+      else
+        g[c].forward(input(next + q, c));
+      put(start + q + 1, c, Chain::combine(s_at(s_this, q + 1, c), g[c]));
+    }
+  }
+  for (int64_t q = g_real; q < g_outputs; ++q) {
+    for (int64_t c = 0; c < Group; ++c)
+      put(start + q + 1, c, Chain::combine(s_at(s_this, q + 1, c), g[c]));
+  }
+  if (next >= n) return;            // no output starts in the block: nothing needs its S
+  const int64_t stored = n - next;  // 1 .. k - 1: the block ends beyond the plane
+  for (int64_t c = 0; c < Group; ++c)
+    s[c] = Chain::minus_inf();
+  for (int64_t q_back = min_i64(real_rows, k) - 1; q_back >= stored; --q_back) {
+    for (int64_t c = 0; c < Group; ++c)
+      s[c].backward(input(next + q_back, c));
+  }
+  for (int64_t q_back = stored - 1; q_back >= 0; --q_back) {
+    for (int64_t c = 0; c < Group; ++c) {
+      s[c].backward(input(next + q_back, c));
+      s_put(s_next, q_back, c, s[c]);
+    }
+  }
+  for (int64_t c = 0; c < Group; ++c)
+    put(next, c, s[c]);  // output `next` fills its block
+}
+
 // `Group` vectors of Chain::O side by side (independent chains), for 2r < n - 1 (the wider
 // windows are van_herk_group_wide's), so that a block is shorter than the column. suffix holds
 // 2 Chain::parts (2r + 1) rows of Group * O::width floats; out_index is ignored without indices.
 template <class Chain, int64_t Group>
 inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r, float* out,
                            float* out_index, int64_t out_stride, float* suffix) noexcept {
-  using O = typename Chain::O;
-  constexpr int64_t kWidth = Group * O::width;
+  const VanHerkRows<Chain, Group> rows{t, stride, r, out, out_index, out_stride};
   const int64_t k = 2 * r + 1;
-  const int64_t part_stride = k * kWidth;
-  float* buffers[2] = {suffix, suffix + Chain::parts * part_stride};
-  auto real = [&](int64_t j) { return j >= r && j < r + n; };
-  auto input = [&](int64_t j, int64_t c) {
-    return Chain::input(t + (j - r) * stride + c * O::width, index_bits(j - r));
-  };
-  auto s_at = [&](const float* buffer, int64_t q, int64_t c) {
-    return Chain::load(buffer + q * kWidth + c * O::width, part_stride);
-  };
+  float* buffers[2] = {suffix, suffix + Chain::parts * rows.part_stride()};
+  auto input = [&](int64_t j, int64_t c) { return rows.input(j, c); };
+  auto s_at = [&](const float* buffer, int64_t q, int64_t c) { return rows.s_at(buffer, q, c); };
   auto s_put = [&](float* buffer, int64_t q, int64_t c, const Chain& x) {
-    x.store(buffer + q * kWidth + c * O::width, part_stride);
+    rows.s_put(buffer, q, c, x);
   };
-  auto put = [&](int64_t i, int64_t c, const Chain& x) {
-    const int64_t at = i * out_stride + c * O::width;
-    x.store_output(out + at, out_index ? out_index + at : nullptr);
-  };
+  auto put = [&](int64_t i, int64_t c, const Chain& x) { rows.put(i, c, x); };
   Chain s[Group], g[Group];
   // Block 0's S, backward.
   for (int64_t c = 0; c < Group; ++c)
     s[c] = g[c] = Chain::minus_inf();
   for (int64_t q = k - 1; q >= 0; --q) {
-    if (real(q)) {
+    if (q >= r) {  // p[q] is real (k - 1 = 2r < r + n)
       for (int64_t c = 0; c < Group; ++c)
         s[c].backward(input(q, c));
     }
@@ -539,7 +615,6 @@ inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r,
     const float* s_this = buffers[b & 1];
     float* s_next = buffers[(b + 1) & 1];
     const int64_t next = start + k;  // the block G runs over, whose S is made for the next sweep
-    const bool next_has_outputs = next < n;
     if (next + k <= n) {
       // The next block lies inside the plane: every row is real and every output exists.
       for (int64_t c = 0; c < Group; ++c) {
@@ -563,36 +638,7 @@ inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r,
       }
       continue;
     }
-    for (int64_t c = 0; c < Group; ++c)
-      s[c] = Chain::minus_inf();
-    for (int64_t q = 0; q < k; ++q) {
-      // G at p[next + q], for output start + q + 1.
-      const int64_t i = start + q + 1;
-      if (q + 1 < k && i < n) {
-        const int64_t j = next + q;
-        for (int64_t c = 0; c < Group; ++c) {
-          if (q == 0)
-            g[c] = real(j) ? input(j, c) : Chain::minus_inf();
-          else if (real(j))
-            g[c].forward(input(j, c));
-          put(i, c, Chain::combine(s_at(s_this, q + 1, c), g[c]));
-        }
-      } else if (!next_has_outputs) {
-        break;
-      }
-      // S of the next block at its row k - 1 - q.
-      if (next_has_outputs) {
-        const int64_t q_back = k - 1 - q, j = next + q_back;
-        for (int64_t c = 0; c < Group; ++c) {
-          if (real(j)) s[c].backward(input(j, c));
-          if (j < n) s_put(s_next, q_back, c, s[c]);
-        }
-      }
-    }
-    if (next_has_outputs) {
-      for (int64_t c = 0; c < Group; ++c)
-        put(next, c, s[c]);  // output `next` fills its block
-    }
+    van_herk_block_at_end(rows, n, start, s_this, s_next);
   }
 }
 
