@@ -18,13 +18,15 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   auto smaller = [](int64_t a, int64_t b) { return a < b ? a : b; };
   auto larger = [](int64_t a, int64_t b) { return a > b ? a : b; };
   // Van Herk (dilate_plane, with or without indices: sized for with): two blocks of backward
-  // maxima and their indices (2r + 1 rows each) for a group of columns, unless every window
-  // reaches an end of its pass (2r >= n - 1, van_herk_group_wide, which needs none), and for the
-  // row pass three transposed strips (input, maxima, indices).
+  // maxima and their indices (2r + 1 rows each, fewer than n where the blocks run: wider windows
+  // are van_herk_group_wide's, which needs none) for a group of columns, and for the row pass
+  // three transposed strips (input, maxima, indices). Sized for every radius up to `radius`, not
+  // for `radius` alone: the loss sizes one workspace for its batch's largest radius, and a smaller
+  // one may run the blocks where the largest does not (a heap overflow once, on the SSE2 target).
   const int64_t direct_max =
       smaller(direct_max_radius(height, width, false), direct_max_radius(height, width, true));
-  auto blocks = [](int64_t r, int64_t n) {
-    return 2 * r >= n - 1 ? 0 : 4 * (2 * r + 1) * kVanHerkGroupFloats;
+  auto blocks = [&](int64_t r, int64_t n) {
+    return 4 * smaller(2 * r + 1, n) * kVanHerkGroupFloats;
   };
   int64_t van_herk = 0;
   if (vertical > direct_max) van_herk = blocks(vertical, height);

@@ -218,7 +218,10 @@ Case make_case(ref::Dims d, std::vector<int32_t> radius) {
 std::vector<Case> cases() {
   std::vector<Case> all;
   all.push_back(make_case({2, 3, 16, 17}, {1, 2}));
-  Case k = make_case({3, 2, 13, 11}, {0, 4, 20});  // r = 0 and r >= max(H, W)
+  // r = 0 and r >= max(H, W). r = 4 runs van Herk's blocks in the row pass, which r = 20's
+  // windows, each reaching an end of the row, do not: the loss's workspace, sized for the largest
+  // radius, must hold them (it did not on SSE2; the ASan runs see the overrun, src/workspace.cpp).
+  Case k = make_case({3, 2, 13, 11}, {0, 4, 20});
   k.kappa = 0.3f;
   all.push_back(k);
   k = make_case({2, 1, 12, 15}, {2, 3});

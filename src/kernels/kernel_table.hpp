@@ -96,6 +96,7 @@ inline int64_t edges_scratch(int64_t width) {
 inline int64_t edges_backward_scratch(int64_t width) {
   return 6 * width + 7 * (width + 2);
 }
+// Enough for dilate() and dilate_plane() at every radius up to `radius` (a batch's largest).
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius);
 inline int64_t dilate_backward_scratch(int64_t height, int64_t width) {
   return height * width + 5 * width + 8 * kDirectMaxRadius;
