@@ -7,6 +7,21 @@
 
 #include "check.hpp"
 
+// Under AddressSanitizer a block taken again from the pool has the bytes beyond this call's size
+// poisoned: a kernel that overruns its workspace then fails the ASan tests even when an earlier,
+// larger call left the block big enough to hide it (how a scratch sized too small for the SSE2
+// target's van Herk went unseen).
+#if defined(__SANITIZE_ADDRESS__)
+#define LOL_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define LOL_ASAN 1
+#endif
+#endif
+#ifdef LOL_ASAN
+#include <sanitizer/asan_interface.h>
+#endif
+
 namespace lol::detail {
 namespace {
 
@@ -32,6 +47,9 @@ class Pool {
         const Workspace::Block block = free_[best];
         free_.erase(free_.begin() + static_cast<std::ptrdiff_t>(best));
         kept_ -= block.bytes;
+#ifdef LOL_ASAN
+        ASAN_POISON_MEMORY_REGION(static_cast<char*>(block.data) + bytes, block.bytes - bytes);
+#endif
         return block;
       }
     }
@@ -43,6 +61,9 @@ class Pool {
   // than it keeps, and the blocks beyond the bounds are released on the spot.
   void give(const Workspace::Block& block) noexcept {
     if (block.data == nullptr) return;
+#ifdef LOL_ASAN
+    ASAN_UNPOISON_MEMORY_REGION(block.data, block.bytes);
+#endif
     const std::lock_guard<std::mutex> guard(lock_);
     free_.push_back(block);
     kept_ += block.bytes;
