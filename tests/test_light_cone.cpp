@@ -274,6 +274,41 @@ TEST(LightCone, CheckFiniteFindsEveryBadFrameValueAtEveryPosition) {
   }
 }
 
+// The same on frames long enough for the scan's prefetching loop (2048 floats ahead, src/kernels/
+// finite_kernels.inl): a bad value at the start, on either side of where that loop hands over to
+// the plain one, and at the end, on one thread and on two (whose halves each hand over).
+TEST(LightCone, CheckFiniteFindsBadValuesAcrossTheScansPrefetchingLoop) {
+  for (int64_t n : {int64_t{2049}, int64_t{2100}, int64_t{4111}, int64_t{9000}}) {
+    const lol::Shape shape{1, 1, 1, n, lol::Layout::nchw};
+    std::vector<int64_t> positions;
+    for (int64_t k = 0; k < 40; ++k) {
+      for (int64_t at : {k, n - 1 - k, n - 2048 - 20 + k, n / 2 - 2048 - 20 + k, n / 2 + k}) {
+        if (at >= 0 && at < n) positions.push_back(at);
+      }
+    }
+    for (int32_t threads : {1, 2}) {
+      lol::Options options;
+      options.num_threads = threads;
+      std::vector<float> prev(static_cast<size_t>(n), 0.25f), next = prev;
+      int32_t r = -1;
+      for (int64_t k : positions) {
+        for (float bad : {std::numeric_limits<float>::quiet_NaN(), 0x1p125f}) {
+          prev[static_cast<size_t>(k)] = bad;
+          try {
+            lol::light_cone_radius(options, {}, shape, prev.data(), next.data(), nullptr, &r);
+            ADD_FAILURE() << "n " << n << " k " << k << ": no error";
+          } catch (const lol::Error& e) {
+            EXPECT_NE(std::string(e.what()).find("prev[" + std::to_string(k) + "]"),
+                      std::string::npos)
+                << e.what();
+          }
+          prev[static_cast<size_t>(k)] = 0.25f;
+        }
+      }
+    }
+  }
+}
+
 // Full-contrast sprites moved by exactly d pixels (Chebyshev) give r = d, for every d.
 TEST(LightCone, MovingSpritesGiveTheirDisplacement) {
   const int64_t h = 48, w = 56;

@@ -15,10 +15,21 @@ inline bool all_magnitudes_below(const float* data, int64_t count, uint32_t limi
   const I last_allowed(static_cast<int32_t>(limit_bits - 1));
   const I none(0);
   I seen = none;  // all ones in the lanes where a float at or beyond the limit was seen
-  for (; k + V::width <= count; k += V::width) {
-    const I bits = xsimd::bitwise_cast<I>(V::load(data + k)) & magnitude;
+  auto scan = [&](int64_t j) LOL_INLINE_LAMBDA {
+    const I bits = xsimd::bitwise_cast<I>(V::load(data + j)) & magnitude;
     seen = seen | xsimd::select(bits > last_allowed, I(-1), none);
+  };
+  // The frames stream in from beyond L2, where the hardware's prefetch alone leaves the scan at
+  // about half the bandwidth of c = a + b: a software prefetch kPrefetchAhead floats (8 KB) ahead
+  // made the loss with gradient 0.977-0.991x at (32, 3, 64, 64), r = 4, and 0.96x at
+  // (8, 3, 256, 256) (Zen 5; 1-4 KB ahead 0.98-0.99x, 32 KB 0.99-1.0x). Never beyond the data.
+  constexpr int64_t kPrefetchAhead = 2048;
+  for (; k + V::width <= count - kPrefetchAhead; k += V::width) {
+    __builtin_prefetch(data + k + kPrefetchAhead);
+    scan(k);
   }
+  for (; k + V::width <= count; k += V::width)
+    scan(k);
   any_beyond = xsimd::any(seen != none) ? 1u : 0u;
 #endif
   for (; k < count; ++k) {
