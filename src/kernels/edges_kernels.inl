@@ -7,8 +7,127 @@
 //   gx = s[j+1] - s[j-1]         gy = d[j-1] + 2 d[j] + d[j+1]    (central: both halved, gy = d/2)
 // with row and column indices clamped to the plane (replicate padding).
 
+// E and, when gxq_row is not null, the backward's factors from kLanes vectors of gx and gy at
+// columns j0, j0 + O::width, ...: their square roots issued together (see edges_plane).
+template <class O, int64_t kLanes>
+LOL_ALWAYS_INLINE void edges_finish(const EdgeParams& p, const typename O::F* gx,
+                                    const typename O::F* gy, float* e_row, float* gxq_row,
+                                    float* gyq_row, int64_t j0) noexcept {
+  typename O::F norm[kLanes];
+  for (int64_t u = 0; u < kLanes; ++u)
+    norm[u] = O::sqrt(gx[u] * gx[u] + gy[u] * gy[u]);
+  for (int64_t u = 0; u < kLanes; ++u) {
+    const int64_t j = j0 + u * O::width;
+    const auto ramp = (norm[u] - O::set(p.offset)) * O::set(p.ramp_scale);
+    O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
+    if (gxq_row) {
+      // On the ramp (0 < E < 1) norm > 0; off it the division's value is discarded.
+      const auto on_ramp = O::both(ramp > O::set(0.0f), ramp < O::set(1.0f));
+      const auto q = O::select(
+          on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm[u], O::set(1.0f)), O::set(0.0f));
+      O::store(gxq_row + j, gx[u] * q);
+      O::store(gyq_row + j, gy[u] * q);
+    }
+  }
+}
+
+#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+// On AVX-512, when the width is a whole number of vectors, E and its backward keep each row's
+// intermediate vectors (s and d; the backward's products) in registers and take their neighbours
+// one column left and right from the lanes of the vectors beside (one valignd each), instead of
+// storing them into padded row buffers and loading those back one float off. The same operations
+// on the same values: the same bits. On the Zen 5 machine the loss took 0.93x with E's forward
+// so and about 0.90x with its backward too. AVX2 has no one-instruction shift across its two
+// halves (two each, one a cross-lane permute), and there the loss took 1.04x: it keeps the
+// buffers, as SSE2 does.
+
+// before's last lane, then cur's lanes but its last: each lane's left neighbour.
+inline V::F lanes_shifted_right(V::F cur, V::F before) noexcept {
+  return _mm512_castsi512_ps(
+      _mm512_alignr_epi32(_mm512_castps_si512(cur), _mm512_castps_si512(before), 15));
+}
+// cur's lanes but its first, then after's first lane: each lane's right neighbour.
+inline V::F lanes_shifted_left(V::F cur, V::F after) noexcept {
+  return _mm512_castsi512_ps(
+      _mm512_alignr_epi32(_mm512_castps_si512(after), _mm512_castps_si512(cur), 1));
+}
+inline V::F first_lane_everywhere(V::F v) noexcept {
+  return _mm512_broadcastss_ps(_mm512_castps512_ps128(v));
+}
+inline V::F last_lane_everywhere(V::F v) noexcept {
+  return _mm512_permutexvar_ps(_mm512_set1_epi32(15), v);
+}
+
+// One row of E (see above).
+inline void edges_row_in_registers(const EdgeParams& p, const float* up, const float* mid,
+                                   const float* dn, int64_t w, float* e_row, float* gxq_row,
+                                   float* gyq_row) noexcept {
+  using F = V::F;
+  const bool central = p.central;
+  const int64_t vectors = w / V::width;
+  auto vertical = [&](int64_t v, F& s, F& d) {
+    const int64_t j = v * V::width;
+    const F u = V::load(up + j), m = V::load(mid + j), n = V::load(dn + j);
+    s = central ? m : (u + n) + (m + m);
+    d = n - u;
+  };
+  // s and d of the vectors before and at the group's first; column -1 replicates column 0.
+  F s_before, d_before, s_first, d_first;
+  vertical(0, s_first, d_first);
+  s_before = first_lane_everywhere(s_first);
+  d_before = first_lane_everywhere(d_first);
+  auto group = [&](int64_t v0, auto lanes) LOL_INLINE_LAMBDA {
+    constexpr int64_t kLanes = decltype(lanes)::value;
+    F s[kLanes + 2], d[kLanes + 2];  // vectors v0 - 1 .. v0 + kLanes
+    s[0] = s_before;
+    d[0] = d_before;
+    s[1] = s_first;
+    d[1] = d_first;
+    for (int64_t u = 2; u < kLanes + 2; ++u) {
+      if (v0 + u - 1 < vectors) {
+        vertical(v0 + u - 1, s[u], d[u]);
+      } else {  // column w replicates column w - 1
+        s[u] = last_lane_everywhere(s[u - 1]);
+        d[u] = last_lane_everywhere(d[u - 1]);
+      }
+    }
+    F gx[kLanes], gy[kLanes];
+    const F half = V::set(0.5f);
+    for (int64_t u = 0; u < kLanes; ++u) {
+      const F s_left = lanes_shifted_right(s[u + 1], s[u]);
+      const F s_right = lanes_shifted_left(s[u + 1], s[u + 2]);
+      const F d_left = lanes_shifted_right(d[u + 1], d[u]);
+      const F d_right = lanes_shifted_left(d[u + 1], d[u + 2]);
+      const F d_mid = d[u + 1];
+      gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
+      gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
+    }
+    edges_finish<V, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, v0 * V::width);
+    s_before = s[kLanes];
+    d_before = d[kLanes];
+    s_first = s[kLanes + 1];
+    d_first = d[kLanes + 1];
+  };
+  int64_t v0 = 0;
+  for (; v0 + 4 <= vectors; v0 += 4)
+    group(v0, std::integral_constant<int64_t, 4>{});
+  for (; v0 < vectors; ++v0)
+    group(v0, std::integral_constant<int64_t, 1>{});
+}
+#endif
+
 inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t w, float* e,
                         float* gxq, float* gyq, float* scratch) noexcept {
+#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+  if (w % V::width == 0) {
+    for (int64_t i = 0; i < h; ++i) {
+      const int64_t at = i * w;
+      edges_row_in_registers(p, x + max_i64(i - 1, 0) * w, x + at, x + min_i64(i + 1, h - 1) * w, w,
+                             e + at, gxq ? gxq + at : nullptr, gyq ? gyq + at : nullptr);
+    }
+    return;
+  }
+#endif
   // Row i's s and d are made while row i - 1 is finished: the horizontal pass reads them at
   // offsets of -1 and +1 from where they were stored, and a load straddling two stores still in
   // flight cannot be forwarded (it waits for both to reach the cache). Two buffers each.
@@ -48,7 +167,7 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
     for_each_lane_group_overlap(w, [&](auto ops, int64_t j0, auto lanes) {
       using O = decltype(ops);
       constexpr int64_t kLanes = decltype(lanes)::value;
-      typename O::F gx[kLanes], gy[kLanes], norm[kLanes];
+      typename O::F gx[kLanes], gy[kLanes];
       const auto half = O::set(0.5f);
       for (int64_t u = 0; u < kLanes; ++u) {
         const int64_t j = j0 + u * O::width;
@@ -58,22 +177,7 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
         gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
         gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
       }
-      for (int64_t u = 0; u < kLanes; ++u)
-        norm[u] = O::sqrt(gx[u] * gx[u] + gy[u] * gy[u]);
-      for (int64_t u = 0; u < kLanes; ++u) {
-        const int64_t j = j0 + u * O::width;
-        const auto ramp = (norm[u] - O::set(p.offset)) * O::set(p.ramp_scale);
-        O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
-        if (gxq_row) {
-          // On the ramp (0 < E < 1) norm > 0; off it the division's value is discarded.
-          const auto on_ramp = O::both(ramp > O::set(0.0f), ramp < O::set(1.0f));
-          const auto q =
-              O::select(on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm[u], O::set(1.0f)),
-                        O::set(0.0f));
-          O::store(gxq_row + j, gx[u] * q);
-          O::store(gyq_row + j, gy[u] * q);
-        }
-      }
+      edges_finish<O, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, j0);
     });
   }
 }
@@ -102,7 +206,58 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   for (int64_t k = 0; k < 3; ++k)
     a_rows[k][0] = a_rows[k][w + 1] = b_rows[k][0] = b_rows[k][w + 1] = 0.0f;
   const bool central = p.central;
+#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+  // Pass 1 in registers (see lanes_shifted_right), with zeros beyond both ends of the row; the
+  // products' rows are not made.
+  const bool in_registers = w % V::width == 0;
+  auto horizontal_in_registers = [&](int64_t i) {
+    using F = V::F;
+    const float* g_row = g + i * w;
+    const float* gxq_row = gxq + i * w;
+    const float* gyq_row = gyq + i * w;
+    float* as_row = as_rows[i % 3];
+    float* bd_row = bd_rows[i % 3];
+    const int64_t vectors = w / V::width;
+    const F zeros = V::set(0.0f), half = V::set(0.5f);
+    F a_before = zeros, b_before = zeros;
+    F gv = V::load(g_row);
+    F a_here = gv * V::load(gxq_row), b_here = gv * V::load(gyq_row);
+    for (int64_t v = 0; v < vectors; ++v) {
+      const int64_t j = v * V::width;
+      F a_after = zeros, b_after = zeros;
+      if (v + 1 < vectors) {
+        const F g_next = V::load(g_row + j + V::width);
+        a_after = g_next * V::load(gxq_row + j + V::width);
+        b_after = g_next * V::load(gyq_row + j + V::width);
+      }
+      const F a_left = lanes_shifted_right(a_here, a_before);
+      const F a_right = lanes_shifted_left(a_here, a_after);
+      const F b_left = lanes_shifted_right(b_here, b_before);
+      const F b_right = lanes_shifted_left(b_here, b_after);
+      V::store(as_row + j, central ? (a_left - a_right) * half : a_left - a_right);
+      V::store(bd_row + j, central ? b_here * half : (b_left + b_right) + (b_here + b_here));
+      a_before = a_here;
+      b_before = b_here;
+      a_here = a_after;
+      b_here = b_after;
+    }
+    const float a_first = g_row[0] * gxq_row[0], a_last = g_row[w - 1] * gxq_row[w - 1];
+    const float b_first = g_row[0] * gyq_row[0], b_last = g_row[w - 1] * gyq_row[w - 1];
+    if (central) {
+      as_row[0] = as_row[0] + (0.0f - a_first) * 0.5f;
+      as_row[w - 1] = as_row[w - 1] + a_last * 0.5f;
+    } else {
+      as_row[0] = as_row[0] + (0.0f - a_first);
+      as_row[w - 1] = as_row[w - 1] + a_last;
+      bd_row[0] = bd_row[0] + b_first;
+      bd_row[w - 1] = bd_row[w - 1] + b_last;
+    }
+  };
+#else
+  constexpr bool in_registers = false;
+#endif
   auto products = [&](int64_t i) {
+    if (in_registers) return;
     const float* g_row = g + i * w;
     const float* gxq_row = gxq + i * w;
     const float* gyq_row = gyq + i * w;
@@ -117,6 +272,12 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   };
   // The products of row i + 2, then pass 1 on row i (its products made two rows before).
   auto horizontal = [&](int64_t i) {
+#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+    if (in_registers) {
+      horizontal_in_registers(i);
+      return;
+    }
+#endif
     if (i + 2 < h) products(i + 2);
     const float* a = a_rows[i % 3];
     const float* b = b_rows[i % 3];
