@@ -142,6 +142,7 @@ INSTANTIATE_TEST_SUITE_P(WholeVectorWidths, EdgesVsReference,
                                            EdgeCase{1, 1, 9, 80, true, 0.05f, -1, 1},
                                            EdgeCase{2, 2, 3, 32, false, 0.05f, 0, 1},
                                            EdgeCase{1, 1, 2, 8, false, 0.05f, -1, 1},
+                                           EdgeCase{1, 2, 2, 32, true, 0.05f, -1, 1},
                                            EdgeCase{1, 1, 6, 24, true, 0.0f, -1, 1}));
 
 TEST(Edges, FullContrastStraightEdgeIsOne) {

@@ -184,15 +184,17 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
 
 // grad = scale * (dE/dx)^T g. Pass 1 takes each row through the adjoint of the horizontal
 // operators (as_: dL/ds, bd: dL/dd); pass 2 through the adjoint of the vertical ones. Pass 2's row
-// i needs pass 1's rows i - 1 to i + 1, so pass 1 runs a row ahead into rings of three rows, which
-// stay in L1 whatever the plane's size. The adjoint of replicate padding folds what lands on a
-// padded index back onto the border.
+// i needs pass 1's rows i - 1 to i + 1, so pass 1 runs ahead into rings of four rows, which stay
+// in L1 whatever the plane's size: a row ahead with the products' buffers, two when pass 1 runs in
+// registers (its stores then have a row longer to drain before pass 2 loads them: the loss took
+// about 0.98x on the Zen 5 machine; with the buffers two rows ahead took the AVX2 loss 1.04x). The
+// adjoint of replicate padding folds what lands on a padded index back onto the border.
 inline void edges_backward_plane(const EdgeParams& p, const float* g, const float* gxq,
                                  const float* gyq, int64_t h, int64_t w, float scale, float* grad,
                                  float* scratch) noexcept {
-  float* as_rows[3] = {scratch, scratch + w, scratch + 2 * w};  // dL/ds of rows i = 0, 1, 2 mod 3
-  float* bd_rows[3] = {scratch + 3 * w, scratch + 4 * w, scratch + 5 * w};  // dL/dd
-  float* padded = scratch + 6 * w;
+  float* as_rows[4] = {scratch, scratch + w, scratch + 2 * w, scratch + 3 * w};
+  float* bd_rows[4] = {scratch + 4 * w, scratch + 5 * w, scratch + 6 * w, scratch + 7 * w};
+  float* padded = scratch + 8 * w;
   // a[1 + j] = g * gxq and b[1 + j] = g * gyq, zero at both ends; three of each, made two rows
   // ahead: pass 1 reads them one float off from where they were stored, and a load straddling two
   // stores waits for both to reach the cache (as in edges_plane). Two rows ahead instead of one
@@ -215,8 +217,8 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
     const float* g_row = g + i * w;
     const float* gxq_row = gxq + i * w;
     const float* gyq_row = gyq + i * w;
-    float* as_row = as_rows[i % 3];
-    float* bd_row = bd_rows[i % 3];
+    float* as_row = as_rows[i % 4];
+    float* bd_row = bd_rows[i % 4];
     const int64_t vectors = w / V::width;
     const F zeros = V::set(0.0f), half = V::set(0.5f);
     F a_before = zeros, b_before = zeros;
@@ -281,8 +283,8 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
     if (i + 2 < h) products(i + 2);
     const float* a = a_rows[i % 3];
     const float* b = b_rows[i % 3];
-    float* as_row = as_rows[i % 3];
-    float* bd_row = bd_rows[i % 3];
+    float* as_row = as_rows[i % 4];
+    float* bd_row = bd_rows[i % 4];
     // gx[j] = s[j+1] - s[j-1]  =>  dL/ds[k] = a[k-1] - a[k+1];  gy[j] = d[j-1] + 2d[j] + d[j+1].
     for_each_lane_overlap(w, [&](auto ops, int64_t j) {
       using O = decltype(ops);
@@ -311,15 +313,17 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   // -dL/dd[0]), row h carries dL/ds[h-1] + dL/dd[h-1] (central: dL/dd[h-1]).
   products(0);
   if (h > 1) products(1);
-  horizontal(0);
+  const int64_t ahead = in_registers ? 2 : 1;  // rows pass 1 runs ahead of pass 2
+  for (int64_t i = 0; i < ahead && i < h; ++i)
+    horizontal(i);
   for (int64_t i = 0; i < h; ++i) {
-    if (i + 1 < h) horizontal(i + 1);
-    const float* as_up = i > 0 ? as_rows[(i + 2) % 3] : zero;
-    const float* as_mid = as_rows[i % 3];
-    const float* as_dn = i + 1 < h ? as_rows[(i + 1) % 3] : zero;
-    const float* bd_up = i > 0 ? bd_rows[(i + 2) % 3] : zero;
-    const float* bd_mid = bd_rows[i % 3];
-    const float* bd_dn = i + 1 < h ? bd_rows[(i + 1) % 3] : zero;
+    if (i + ahead < h) horizontal(i + ahead);
+    const float* as_up = i > 0 ? as_rows[(i + 3) % 4] : zero;
+    const float* as_mid = as_rows[i % 4];
+    const float* as_dn = i + 1 < h ? as_rows[(i + 1) % 4] : zero;
+    const float* bd_up = i > 0 ? bd_rows[(i + 3) % 4] : zero;
+    const float* bd_mid = bd_rows[i % 4];
+    const float* bd_dn = i + 1 < h ? bd_rows[(i + 1) % 4] : zero;
     const bool first = i == 0, last = i + 1 == h;
     float* out = grad + i * w;
     for_each_lane_overlap(w, [&](auto ops, int64_t j) {

@@ -94,7 +94,7 @@ inline int64_t edges_scratch(int64_t width) {
   return 4 * (width + 2);
 }
 inline int64_t edges_backward_scratch(int64_t width) {
-  return 6 * width + 7 * (width + 2);
+  return 8 * width + 7 * (width + 2);
 }
 // Enough for dilate() and dilate_plane() at every radius up to `radius` (a batch's largest).
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius);
