@@ -58,61 +58,68 @@ inline V::F last_lane_everywhere(V::F v) noexcept {
   return _mm512_permutexvar_ps(_mm512_set1_epi32(15), v);
 }
 
-// One row of E (see above).
-inline void edges_row_in_registers(const EdgeParams& p, const float* up, const float* mid,
-                                   const float* dn, int64_t w, float* e_row, float* gxq_row,
-                                   float* gyq_row) noexcept {
+// E of a plane, a row at a time (see above).
+inline void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, int64_t w,
+                                     float* e, float* gxq, float* gyq) noexcept {
   using F = V::F;
   const bool central = p.central;
   const int64_t vectors = w / V::width;
-  auto vertical = [&](int64_t v, F& s, F& d) {
-    const int64_t j = v * V::width;
-    const F u = V::load(up + j), m = V::load(mid + j), n = V::load(dn + j);
-    s = central ? m : (u + n) + (m + m);
-    d = n - u;
-  };
-  // s and d of the vectors before and at the group's first; column -1 replicates column 0.
-  F s_before, d_before, s_first, d_first;
-  vertical(0, s_first, d_first);
-  s_before = first_lane_everywhere(s_first);
-  d_before = first_lane_everywhere(d_first);
-  auto group = [&](int64_t v0, auto lanes) LOL_INLINE_LAMBDA {
-    constexpr int64_t kLanes = decltype(lanes)::value;
-    F s[kLanes + 2], d[kLanes + 2];  // vectors v0 - 1 .. v0 + kLanes
-    s[0] = s_before;
-    d[0] = d_before;
-    s[1] = s_first;
-    d[1] = d_first;
-    for (int64_t u = 2; u < kLanes + 2; ++u) {
-      if (v0 + u - 1 < vectors) {
-        vertical(v0 + u - 1, s[u], d[u]);
-      } else {  // column w replicates column w - 1
-        s[u] = last_lane_everywhere(s[u - 1]);
-        d[u] = last_lane_everywhere(d[u - 1]);
+  for (int64_t i = 0; i < h; ++i) {
+    const float* up = x + max_i64(i - 1, 0) * w;
+    const float* mid = x + i * w;
+    const float* dn = x + min_i64(i + 1, h - 1) * w;
+    float* e_row = e + i * w;
+    float* gxq_row = gxq ? gxq + i * w : nullptr;
+    float* gyq_row = gyq ? gyq + i * w : nullptr;
+    auto vertical = [&](int64_t v, F& s, F& d) {
+      const int64_t j = v * V::width;
+      const F u = V::load(up + j), m = V::load(mid + j), n = V::load(dn + j);
+      s = central ? m : (u + n) + (m + m);
+      d = n - u;
+    };
+    // s and d of the vectors before and at the group's first; column -1 replicates column 0.
+    F s_before, d_before, s_first, d_first;
+    vertical(0, s_first, d_first);
+    s_before = first_lane_everywhere(s_first);
+    d_before = first_lane_everywhere(d_first);
+    auto group = [&](int64_t v0, auto lanes) LOL_INLINE_LAMBDA {
+      constexpr int64_t kLanes = decltype(lanes)::value;
+      F s[kLanes + 2], d[kLanes + 2];  // vectors v0 - 1 .. v0 + kLanes
+      s[0] = s_before;
+      d[0] = d_before;
+      s[1] = s_first;
+      d[1] = d_first;
+      for (int64_t u = 2; u < kLanes + 2; ++u) {
+        if (v0 + u - 1 < vectors) {
+          vertical(v0 + u - 1, s[u], d[u]);
+        } else {  // column w replicates column w - 1
+          s[u] = last_lane_everywhere(s[u - 1]);
+          d[u] = last_lane_everywhere(d[u - 1]);
+        }
       }
-    }
-    F gx[kLanes], gy[kLanes];
-    const F half = V::set(0.5f);
-    for (int64_t u = 0; u < kLanes; ++u) {
-      const F s_left = lanes_shifted_right(s[u + 1], s[u]);
-      const F s_right = lanes_shifted_left(s[u + 1], s[u + 2]);
-      const F d_left = lanes_shifted_right(d[u + 1], d[u]);
-      const F d_right = lanes_shifted_left(d[u + 1], d[u + 2]);
-      const F d_mid = d[u + 1];
-      gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
-      gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
-    }
-    edges_finish<V, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, v0 * V::width);
-    s_before = s[kLanes];
-    d_before = d[kLanes];
-    s_first = s[kLanes + 1];
-    d_first = d[kLanes + 1];
-  };
-  int64_t v0 = 0;
-  for (; v0 + 4 <= vectors; v0 += 4)
-    group(v0, std::integral_constant<int64_t, 4>{});
-  for (; v0 < vectors; ++v0)
-    group(v0, std::integral_constant<int64_t, 1>{});
+      F gx[kLanes], gy[kLanes];
+      const F half = V::set(0.5f);
+      for (int64_t u = 0; u < kLanes; ++u) {
+        const F s_left = lanes_shifted_right(s[u + 1], s[u]);
+        const F s_right = lanes_shifted_left(s[u + 1], s[u + 2]);
+        const F d_left = lanes_shifted_right(d[u + 1], d[u]);
+        const F d_right = lanes_shifted_left(d[u + 1], d[u + 2]);
+        const F d_mid = d[u + 1];
+        gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
+        gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
+      }
+      edges_finish<V, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, v0 * V::width);
+      s_before = s[kLanes];
+      d_before = d[kLanes];
+      s_first = s[kLanes + 1];
+      d_first = d[kLanes + 1];
+    };
+    int64_t v0 = 0;
+    for (; v0 + 4 <= vectors; v0 += 4)
+      group(v0, std::integral_constant<int64_t, 4>{});
+    for (; v0 < vectors; ++v0)
+      group(v0, std::integral_constant<int64_t, 1>{});
+  }
 }
 #endif
 
@@ -120,11 +127,7 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
                         float* gxq, float* gyq, float* scratch) noexcept {
 #if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
   if (w % V::width == 0) {
-    for (int64_t i = 0; i < h; ++i) {
-      const int64_t at = i * w;
-      edges_row_in_registers(p, x + max_i64(i - 1, 0) * w, x + at, x + min_i64(i + 1, h - 1) * w, w,
-                             e + at, gxq ? gxq + at : nullptr, gyq ? gyq + at : nullptr);
-    }
+    edges_plane_in_registers(p, x, h, w, e, gxq, gyq);
     return;
   }
 #endif
