@@ -58,8 +58,8 @@ int main(int argc, char** argv) {
   lol::loss({}, shape, in, out);
 
   // E and its backward at widths of whole vectors, where AVX-512 keeps each row's intermediate
-  // vectors in registers: one vector, and 3 and 5 (a group of four and single vectors); Sobel and
-  // central differences.
+  // vectors in registers with no masked vector at the end (w = 45 above has one): one vector, and
+  // 3 and 5 (a group of four and single vectors); Sobel and central differences.
   std::vector<float> whole_widths;
   for (const int64_t width : {16, 48, 80}) {
     for (const auto op : {lol::GradientOperator::sobel, lol::GradientOperator::central}) {

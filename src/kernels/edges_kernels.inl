@@ -9,37 +9,38 @@
 
 // E and, when gxq_row is not null, the backward's factors from kLanes vectors of gx and gy at
 // columns j0, j0 + O::width, ...: their square roots issued together (see edges_plane).
-template <class O, int64_t kLanes>
+template <class O, int64_t kLanes, class Store>
 LOL_ALWAYS_INLINE void edges_finish(const EdgeParams& p, const typename O::F* gx,
                                     const typename O::F* gy, float* e_row, float* gxq_row,
-                                    float* gyq_row, int64_t j0) noexcept {
+                                    float* gyq_row, int64_t j0, Store store) noexcept {
   typename O::F norm[kLanes];
   for (int64_t u = 0; u < kLanes; ++u)
     norm[u] = O::sqrt(gx[u] * gx[u] + gy[u] * gy[u]);
   for (int64_t u = 0; u < kLanes; ++u) {
     const int64_t j = j0 + u * O::width;
     const auto ramp = (norm[u] - O::set(p.offset)) * O::set(p.ramp_scale);
-    O::store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
+    store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
     if (gxq_row) {
       // On the ramp (0 < E < 1) norm > 0; off it the division's value is discarded.
       const auto on_ramp = O::both(ramp > O::set(0.0f), ramp < O::set(1.0f));
       const auto q = O::select(
           on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm[u], O::set(1.0f)), O::set(0.0f));
-      O::store(gxq_row + j, gx[u] * q);
-      O::store(gyq_row + j, gy[u] * q);
+      store(gxq_row + j, gx[u] * q);
+      store(gyq_row + j, gy[u] * q);
     }
   }
 }
 
 #if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
-// On AVX-512, when the width is a whole number of vectors, E and its backward keep each row's
-// intermediate vectors (s and d; the backward's products) in registers and take their neighbours
-// one column left and right from the lanes of the vectors beside (one valignd each), instead of
-// storing them into padded row buffers and loading those back one float off. The same operations
-// on the same values: the same bits. On the Zen 5 machine the loss took 0.93x with E's forward
-// so and about 0.90x with its backward too. AVX2 has no one-instruction shift across its two
-// halves (two each, one a cross-lane permute), and there the loss took 1.04x: it keeps the
-// buffers, as SSE2 does.
+// On AVX-512, E and its backward keep each row's intermediate vectors (s and d; the backward's
+// products) in registers and take their neighbours one column left and right from the lanes of
+// the vectors beside (one valignd each), instead of storing them into padded row buffers and
+// loading those back one float off. A last vector of fewer than 16 columns is loaded and stored
+// under a mask (kTail, its own instance: the whole-vector one is as it was). The same operations
+// on the same values: the same bits. On the Zen 5 machine the loss at (32, 3, 64, 64) took 0.93x
+// with E's forward so and about 0.90x with its backward too; at widths 45 and 65 0.93x and 0.97x.
+// AVX2 has no one-instruction shift across its two halves (two each, one a cross-lane permute),
+// and there the loss took 1.04x: it keeps the buffers, as SSE2 does.
 
 // before's last lane, then cur's lanes but its last: each lane's left neighbour.
 inline V::F lanes_shifted_right(V::F cur, V::F before) noexcept {
@@ -59,11 +60,17 @@ inline V::F last_lane_everywhere(V::F v) noexcept {
 }
 
 // E of a plane, a row at a time (see above).
-inline void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, int64_t w,
-                                     float* e, float* gxq, float* gyq) noexcept {
+template <bool kTail>
+void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, int64_t w, float* e,
+                              float* gxq, float* gyq) noexcept {
   using F = V::F;
   const bool central = p.central;
-  const int64_t vectors = w / V::width;
+  // The last vector holds `tail` columns (1 .. 16): loaded and stored under a mask, its lanes
+  // beyond the row made copies of column w - 1 (the replicated end).
+  const int64_t vectors = (w + V::width - 1) / V::width;
+  const int64_t tail = w - (vectors - 1) * V::width;
+  const int64_t whole = kTail ? vectors - 1 : vectors;  // vectors of 16 columns
+  const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
   for (int64_t i = 0; i < h; ++i) {
     const float* up = x + max_i64(i - 1, 0) * w;
     const float* mid = x + i * w;
@@ -73,16 +80,26 @@ inline void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_
     float* gyq_row = gyq ? gyq + i * w : nullptr;
     auto vertical = [&](int64_t v, F& s, F& d) {
       const int64_t j = v * V::width;
-      const F u = V::load(up + j), m = V::load(mid + j), n = V::load(dn + j);
-      s = central ? m : (u + n) + (m + m);
-      d = n - u;
+      if (!kTail || v < whole) {
+        const F u = V::load(up + j), m = V::load(mid + j), n = V::load(dn + j);
+        s = central ? m : (u + n) + (m + m);
+        d = n - u;
+        return;
+      }
+      const F u = _mm512_maskz_loadu_ps(tail_lanes, up + j);
+      const F m = _mm512_maskz_loadu_ps(tail_lanes, mid + j);
+      const F n = _mm512_maskz_loadu_ps(tail_lanes, dn + j);
+      const F s_row = central ? m : (u + n) + (m + m), d_row = n - u;
+      const __m512i last = _mm512_set1_epi32(static_cast<int32_t>(tail - 1));
+      s = _mm512_mask_blend_ps(tail_lanes, _mm512_permutexvar_ps(last, s_row), s_row);
+      d = _mm512_mask_blend_ps(tail_lanes, _mm512_permutexvar_ps(last, d_row), d_row);
     };
     // s and d of the vectors before and at the group's first; column -1 replicates column 0.
     F s_before, d_before, s_first, d_first;
     vertical(0, s_first, d_first);
     s_before = first_lane_everywhere(s_first);
     d_before = first_lane_everywhere(d_first);
-    auto group = [&](int64_t v0, auto lanes) LOL_INLINE_LAMBDA {
+    auto group = [&](int64_t v0, auto lanes, bool in_tail) LOL_INLINE_LAMBDA {
       constexpr int64_t kLanes = decltype(lanes)::value;
       F s[kLanes + 2], d[kLanes + 2];  // vectors v0 - 1 .. v0 + kLanes
       s[0] = s_before;
@@ -108,17 +125,24 @@ inline void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_
         gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
         gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
       }
-      edges_finish<V, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, v0 * V::width);
+      edges_finish<V, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, v0 * V::width,
+                              [&](float* at, F v) LOL_INLINE_LAMBDA {
+                                if (kTail && in_tail) {
+                                  _mm512_mask_storeu_ps(at, tail_lanes, v);
+                                } else {
+                                  V::store(at, v);
+                                }
+                              });
       s_before = s[kLanes];
       d_before = d[kLanes];
       s_first = s[kLanes + 1];
       d_first = d[kLanes + 1];
     };
     int64_t v0 = 0;
-    for (; v0 + 4 <= vectors; v0 += 4)
-      group(v0, std::integral_constant<int64_t, 4>{});
+    for (; v0 + 4 <= whole; v0 += 4)
+      group(v0, std::integral_constant<int64_t, 4>{}, false);
     for (; v0 < vectors; ++v0)
-      group(v0, std::integral_constant<int64_t, 1>{});
+      group(v0, std::integral_constant<int64_t, 1>{}, v0 >= whole);
   }
 }
 #endif
@@ -127,9 +151,11 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
                         float* gxq, float* gyq, float* scratch) noexcept {
 #if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
   if (w % V::width == 0) {
-    edges_plane_in_registers(p, x, h, w, e, gxq, gyq);
-    return;
+    edges_plane_in_registers<false>(p, x, h, w, e, gxq, gyq);
+  } else {
+    edges_plane_in_registers<true>(p, x, h, w, e, gxq, gyq);
   }
+  return;
 #endif
   // Row i's s and d are made while row i - 1 is finished: the horizontal pass reads them at
   // offsets of -1 and +1 from where they were stored, and a load straddling two stores still in
@@ -180,7 +206,9 @@ inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t 
         gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
         gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
       }
-      edges_finish<O, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, j0);
+      edges_finish<O, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, j0,
+                              [](float* at, typename O::F v)
+                                  LOL_INLINE_LAMBDA { O::store(at, v); });
     });
   }
 }
@@ -213,34 +241,50 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   const bool central = p.central;
 #if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
   // Pass 1 in registers (see lanes_shifted_right), with zeros beyond both ends of the row; the
-  // products' rows are not made.
-  const bool in_registers = w % V::width == 0;
-  auto horizontal_in_registers = [&](int64_t i) {
+  // products' rows are not made (nor are they on this target at all).
+  constexpr bool in_registers = true;
+  auto horizontal_in_registers = [&](int64_t i, auto tail_tag) {
+    constexpr bool kTail = decltype(tail_tag)::value;
     using F = V::F;
     const float* g_row = g + i * w;
     const float* gxq_row = gxq + i * w;
     const float* gyq_row = gyq + i * w;
     float* as_row = as_rows[i % 4];
     float* bd_row = bd_rows[i % 4];
-    const int64_t vectors = w / V::width;
+    // The last vector's lanes beyond the row load as zeros (the products' padding) and are not
+    // stored.
+    const int64_t vectors = (w + V::width - 1) / V::width;
+    const int64_t tail = w - (vectors - 1) * V::width;
+    const int64_t whole = kTail ? vectors - 1 : vectors;
+    const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
     const F zeros = V::set(0.0f), half = V::set(0.5f);
-    F a_before = zeros, b_before = zeros;
-    F gv = V::load(g_row);
-    F a_here = gv * V::load(gxq_row), b_here = gv * V::load(gyq_row);
-    for (int64_t v = 0; v < vectors; ++v) {
+    auto product = [&](const float* factor, int64_t v) {
       const int64_t j = v * V::width;
+      if (!kTail || v < whole) return F(V::load(g_row + j) * V::load(factor + j));
+      return F(F(_mm512_maskz_loadu_ps(tail_lanes, g_row + j)) *
+               F(_mm512_maskz_loadu_ps(tail_lanes, factor + j)));
+    };
+    auto store = [&](float* row, int64_t v, F value) {
+      if (!kTail || v < whole) {
+        V::store(row + v * V::width, value);
+      } else {
+        _mm512_mask_storeu_ps(row + v * V::width, tail_lanes, value);
+      }
+    };
+    F a_before = zeros, b_before = zeros;
+    F a_here = product(gxq_row, 0), b_here = product(gyq_row, 0);
+    for (int64_t v = 0; v < vectors; ++v) {
       F a_after = zeros, b_after = zeros;
       if (v + 1 < vectors) {
-        const F g_next = V::load(g_row + j + V::width);
-        a_after = g_next * V::load(gxq_row + j + V::width);
-        b_after = g_next * V::load(gyq_row + j + V::width);
+        a_after = product(gxq_row, v + 1);
+        b_after = product(gyq_row, v + 1);
       }
       const F a_left = lanes_shifted_right(a_here, a_before);
       const F a_right = lanes_shifted_left(a_here, a_after);
       const F b_left = lanes_shifted_right(b_here, b_before);
       const F b_right = lanes_shifted_left(b_here, b_after);
-      V::store(as_row + j, central ? (a_left - a_right) * half : a_left - a_right);
-      V::store(bd_row + j, central ? b_here * half : (b_left + b_right) + (b_here + b_here));
+      store(as_row, v, central ? (a_left - a_right) * half : a_left - a_right);
+      store(bd_row, v, central ? b_here * half : (b_left + b_right) + (b_here + b_here));
       a_before = a_here;
       b_before = b_here;
       a_here = a_after;
@@ -279,7 +323,11 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   auto horizontal = [&](int64_t i) {
 #if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
     if (in_registers) {
-      horizontal_in_registers(i);
+      if (w % V::width == 0) {
+        horizontal_in_registers(i, std::false_type{});
+      } else {
+        horizontal_in_registers(i, std::true_type{});
+      }
       return;
     }
 #endif
