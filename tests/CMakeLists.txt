@@ -67,6 +67,17 @@ foreach(target sse2 avx2 avx512)
     FIXTURES_REQUIRED cross_target_files)
 endforeach()
 
+# A -march=native build gives every target's file the host's instruction sets: each target's
+# kernels must still compile, using their own vectors only (edges_kernels.inl's AVX-512 code once
+# broke the others there). -mavx512f stands in for the host's flags; xsimd is in the compiler's
+# own include path (Debian's libxsimd-dev).
+foreach(target scalar sse2 avx2)
+  add_test(NAME kernels.compile_with_avx512_flags.${target}
+           COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only -mavx512f -DLOL_BUILDING_LIBRARY
+                   -I${PROJECT_SOURCE_DIR}/src -I${PROJECT_SOURCE_DIR}/include
+                   ${PROJECT_SOURCE_DIR}/src/kernels/target_${target}.cpp)
+endforeach()
+
 # The C99 example: the header stays valid C, and a C caller links and runs; and under valgrind's
 # memcheck, clean (no invalid access, no uninitialised read, no leak), in builds without
 # sanitizers (which valgrind cannot run).

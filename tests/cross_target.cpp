@@ -57,28 +57,31 @@ int main(int argc, char** argv) {
   out.grad_pred = grad_sprites.data();
   lol::loss({}, shape, in, out);
 
-  // E and its backward at widths of whole vectors, where AVX-512 keeps each row's intermediate
-  // vectors in registers with no masked vector at the end (w = 45 above has one): one vector, and
-  // 3 and 5 (a group of four and single vectors); Sobel and central differences.
-  std::vector<float> whole_widths;
-  for (const int64_t width : {16, 48, 80}) {
-    for (const auto op : {lol::GradientOperator::sobel, lol::GradientOperator::central}) {
-      const lol::Shape wide{2, 1, 9, width, lol::Layout::nchw};
-      const int64_t count = 2 * 9 * width;
-      lol::Options o;
-      o.gradient_operator = op;
-      std::vector<float> e_wide(count), grad_wide(count);
-      lol::edges(o, wide, prev.data(), e_wide.data());
-      lol::edges_backward(o, wide, prev.data(), pred.data(), grad_wide.data());
-      whole_widths.insert(whole_widths.end(), e_wide.begin(), e_wide.end());
-      whole_widths.insert(whole_widths.end(), grad_wide.begin(), grad_wide.end());
+  // E and its backward at more widths, where AVX-512 keeps each row's intermediate vectors in
+  // registers: a masked vector alone (1, 7, 15), whole vectors (16: one; 48: three single ones;
+  // 80: a group of four and one) and a masked vector after them (17, 45); one, two and nine rows;
+  // Sobel and central differences.
+  std::vector<float> more_widths;
+  for (const int64_t width : {1, 7, 15, 16, 17, 45, 48, 80}) {
+    for (const int64_t height : {1, 2, 9}) {
+      for (const auto op : {lol::GradientOperator::sobel, lol::GradientOperator::central}) {
+        const lol::Shape wide{2, 1, height, width, lol::Layout::nchw};
+        const int64_t count = 2 * height * width;
+        lol::Options o;
+        o.gradient_operator = op;
+        std::vector<float> e_wide(count), grad_wide(count);
+        lol::edges(o, wide, prev.data(), e_wide.data());
+        lol::edges_backward(o, wide, prev.data(), pred.data(), grad_wide.data());
+        more_widths.insert(more_widths.end(), e_wide.begin(), e_wide.end());
+        more_widths.insert(more_widths.end(), grad_wide.begin(), grad_wide.end());
+      }
     }
   }
 
   std::FILE* file = std::fopen(argv[1], "wb");
   if (file == nullptr) return 1;
   for (const auto* v :
-       {&e, &grad_edges, &dilated, &grad_dilate, &grad_loss, &grad_sprites, &whole_widths}) {
+       {&e, &grad_edges, &dilated, &grad_dilate, &grad_loss, &grad_sprites, &more_widths}) {
     std::fwrite(v->data(), sizeof(float), v->size(), file);
   }
   std::printf("%s: wrote %s\n", lol::simd_target(), argv[1]);

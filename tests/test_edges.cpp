@@ -133,9 +133,9 @@ INSTANTIATE_TEST_SUITE_P(OddSizes, EdgesVsReference,
                                            EdgeCase{2, 1, 5, 31, false, 0.9f, -1, 1}));
 
 // Widths of whole vectors, where AVX-512 keeps each row's intermediate vectors in registers with
-// no masked vector at the end (edges_kernels.inl; OddSizes above have one): one vector (both ends
-// in it), groups of four and the single vectors after them, one row and a few; and whole AVX2
-// vectors.
+// no masked vector at the end (edges_kernels.inl; the odd widths above end in one): one vector
+// (both ends in it), groups of four and the single vectors after them, one row and a few; and whole
+// AVX2 vectors.
 INSTANTIATE_TEST_SUITE_P(WholeVectorWidths, EdgesVsReference,
                          ::testing::Values(EdgeCase{1, 2, 1, 16, false, 0.05f, -1, 1},
                                            EdgeCase{2, 1, 5, 16, true, 0.05f, -1, 1},

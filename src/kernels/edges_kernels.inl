@@ -1,7 +1,8 @@
 // Kernels of the boundary extractor E(x) (lol/edges.hpp): forward and vector-Jacobian product.
 // Included by target_impl.inl inside a per-target namespace.
 //
-// Sobel is done separably, one row at a time, on replicate-padded rows of width W + 2:
+// Sobel is done separably, one row at a time, on replicate-padded rows of width W + 2 (on AVX-512
+// the rows' vectors stay in registers instead, below):
 //   s[j] = x[i-1][j] + 2 x[i][j] + x[i+1][j]   (vertical smoothing; central: s = x[i])
 //   d[j] = x[i+1][j] - x[i-1][j]               (vertical difference)
 //   gx = s[j+1] - s[j-1]         gy = d[j-1] + 2 d[j] + d[j+1]    (central: both halved, gy = d/2)
@@ -31,7 +32,7 @@ LOL_ALWAYS_INLINE void edges_finish(const EdgeParams& p, const typename O::F* gx
   }
 }
 
-#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+#ifdef LOL_TARGET_AVX512
 // On AVX-512, E and its backward keep each row's intermediate vectors (s and d; the backward's
 // products) in registers and take their neighbours one column left and right from the lanes of
 // the vectors beside (one valignd each), instead of storing them into padded row buffers and
@@ -41,6 +42,8 @@ LOL_ALWAYS_INLINE void edges_finish(const EdgeParams& p, const typename O::F* gx
 // with E's forward so and about 0.90x with its backward too; at widths 45 and 65 0.93x and 0.97x.
 // AVX2 has no one-instruction shift across its two halves (two each, one a cross-lane permute),
 // and there the loss took 1.04x: it keeps the buffers, as SSE2 does.
+
+static_assert(V::width == 16, "the AVX-512 target's vectors hold 16 floats");
 
 // before's last lane, then cur's lanes but its last: each lane's left neighbour.
 inline V::F lanes_shifted_right(V::F cur, V::F before) noexcept {
@@ -149,7 +152,7 @@ void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, in
 
 inline void edges_plane(const EdgeParams& p, const float* x, int64_t h, int64_t w, float* e,
                         float* gxq, float* gyq, float* scratch) noexcept {
-#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+#ifdef LOL_TARGET_AVX512
   if (w % V::width == 0) {
     edges_plane_in_registers<false>(p, x, h, w, e, gxq, gyq);
   } else {
@@ -239,9 +242,9 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   for (int64_t k = 0; k < 3; ++k)
     a_rows[k][0] = a_rows[k][w + 1] = b_rows[k][0] = b_rows[k][w + 1] = 0.0f;
   const bool central = p.central;
-#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+#ifdef LOL_TARGET_AVX512
   // Pass 1 in registers (see lanes_shifted_right), with zeros beyond both ends of the row; the
-  // products' rows are not made (nor are they on this target at all).
+  // products' rows are not made.
   constexpr bool in_registers = true;
   auto horizontal_in_registers = [&](int64_t i, auto tail_tag) {
     constexpr bool kTail = decltype(tail_tag)::value;
@@ -319,9 +322,10 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
       O::store(b + 1 + j, gv * O::load(gyq_row + j));
     });
   };
-  // The products of row i + 2, then pass 1 on row i (its products made two rows before).
+  // Pass 1 on row i: in registers, or from the products' buffers, those of row i + 2 made first
+  // (row i's were made two rows before).
   auto horizontal = [&](int64_t i) {
-#if defined(LOL_TARGET_ARCH) && defined(__AVX512F__)
+#ifdef LOL_TARGET_AVX512
     if (in_registers) {
       if (w % V::width == 0) {
         horizontal_in_registers(i, std::false_type{});
