@@ -263,7 +263,10 @@ std::vector<float> MakeSeed(const Dims& d, uint32_t seed) {
 
 std::vector<int32_t> RadiiFor(const Dims& d) {
   const int32_t m = static_cast<int32_t>(std::max(d.height, d.width));
-  std::vector<int32_t> radii = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 16, m - 1, m, m + 3, kMaxRadius};
+  // 1 .. 15 and 16: AVX-512's row pass in registers, whose windows double up to 2, 4, 8 and 16
+  // taps (dilate_rows_in_registers), and the first radius beyond it.
+  std::vector<int32_t> radii = {0,  1,  2,  3,  4,  5,  6,     7, 8,     9,         10,
+                                11, 12, 13, 14, 15, 16, m - 1, m, m + 3, kMaxRadius};
   // Around m / 2 a window reaches one end of the row or column or both (2r >= n - 1), where van
   // Herk has a sweep of its own (van_herk_group_wide).
   for (const int32_t r : {(m - 3) / 2, (m - 1) / 2, m / 2, (m + 1) / 2, 3 * m / 4, m - 2}) {
@@ -337,12 +340,14 @@ TEST_P(DilateSweep, MatchesBruteForceBitwise) {
 }
 
 std::vector<SweepCase> SweepCases() {
-  // Widths 1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 31, 33, 65: vector bodies and scalar tails.
+  // Widths 1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 31, 33, 65: vector bodies and scalar tails; 80 and
+  // 129, rows of 5 and 9 vectors of 16 (the last of one float): AVX-512's in-register row pass
+  // takes 4 at a time with the vectors beside them, then the rest.
   const std::vector<Dims> small = {
       {1, 1, 1, 1},   {1, 1, 1, 7},   {1, 1, 7, 1},  {1, 1, 2, 2},  {1, 1, 5, 3},  {1, 1, 3, 5},
       {1, 1, 1, 65},  {1, 1, 65, 1},  {1, 1, 2, 33}, {1, 1, 33, 2}, {1, 1, 4, 65}, {1, 1, 65, 4},
       {1, 1, 17, 33}, {1, 1, 31, 15}, {1, 1, 9, 17}, {1, 1, 16, 8}, {2, 3, 5, 3},  {2, 3, 17, 33},
-      {2, 3, 15, 31}, {2, 2, 6, 16},  {3, 2, 7, 1},  {1, 5, 1, 9}};
+      {2, 3, 15, 31}, {2, 2, 6, 16},  {3, 2, 7, 1},  {1, 5, 1, 9},  {1, 1, 3, 80}, {1, 1, 4, 129}};
   const Kind all_kinds[] = {Kind::random,      Kind::small_ints, Kind::all_equal,  Kind::neg_inf,
                             Kind::all_neg_inf, Kind::large_neg,  Kind::signed_zero};
   // The two large planes (the reference's cost grows with r^2) with the kinds that matter most.

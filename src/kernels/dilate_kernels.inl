@@ -276,6 +276,175 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
   });
 }
 
+#ifdef LOL_TARGET_AVX512
+// The row pass in registers (AVX-512), 1 <= r <= kInRegistersMaxRadius: each row's vectors are
+// loaded once, and a window's taps come from the lanes of the vectors beside it by valignd,
+// without van Herk's transposes or the direct scan's reloads. Windows double: m_1 = a, and
+// m_2s[j] = m_s[j] (+) m_s[j + s] covers [j, j + 2s - 1]; with P the largest power of two up to
+// 2r + 1, the window [j - r, j + r] is m_P[j - r] (+) m_P[j + r - P + 1], two ranges that overlap.
+// (+) keeps its left operand (the earlier range) unless the right one is strictly greater, so the
+// result is the first maximum of the union, overlapping or not: the direct scan's value and
+// column, the same bits (no NaN: the loss checks, and NaN has no first maximum).
+//
+// A row goes kRowChunk output vectors at a time, with the vector before and the one after them:
+// m_P of a vector needs the first lanes of the next one's m_s (which its own lanes give), and the
+// window's left range starts in the vector before. Lanes beyond the row are -inf; columns before
+// it (where a -inf window's first maximum lies) are clamped to 0, as the padded scan does.
+constexpr int64_t kRowChunk = 4;
+
+// Lane l: lane l + kShift of cur, then next's (0 <= kShift <= 16).
+template <int64_t kShift>
+LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
+  if constexpr (kShift == 0) {
+    return cur;
+  } else if constexpr (kShift == 16) {
+    return next;
+  } else {
+    return _mm512_castsi512_ps(
+        _mm512_alignr_epi32(_mm512_castps_si512(next), _mm512_castps_si512(cur), kShift));
+  }
+}
+
+// Output vectors c0 .. c0 + kN - 1 of a row of `vectors` vectors (the last one has tail_lanes),
+// with vector c0 - 1 before them and, when kRightReal, vector c0 + kN after them (else they end
+// the row). offset: each range's first maximum, from the range's start, as a float.
+template <int64_t kRadius, bool kIndexed, int64_t kN, bool kRightReal>
+LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int64_t vectors,
+                                              __mmask16 tail_lanes, float* out,
+                                              float* col_out) noexcept {
+  using F = __m512;
+  constexpr int64_t kTaps = 2 * kRadius + 1;
+  constexpr int64_t kPower = kTaps >= 16 ? 16 : kTaps >= 8 ? 8 : kTaps >= 4 ? 4 : 2;
+  constexpr int64_t kRightStart = kPower - 1 - kRadius;    // the right range starts at j - this
+  constexpr int64_t kHave = kRightReal ? kN + 2 : kN + 1;  // vectors held: c0 - 1 .. c0 + kN (- 1)
+  const F minus_inf = _mm512_set1_ps(kMinusInf);
+  const F zero = _mm512_setzero_ps();
+  auto mask_of = [&](int64_t v) LOL_INLINE_LAMBDA {
+    return v == vectors - 1 ? tail_lanes : static_cast<__mmask16>(0xffff);
+  };
+  F m[kHave], offset[kIndexed ? kHave : 1];
+  m[0] = c0 > 0 ? _mm512_loadu_ps(row + (c0 - 1) * V::width) : minus_inf;
+  for (int64_t k = 1; k < kHave; ++k) {
+    const int64_t v = c0 + k - 1;
+    const bool last_of_row = !kRightReal && k == kN;
+    m[k] = last_of_row   ? _mm512_mask_loadu_ps(minus_inf, tail_lanes, row + v * V::width)
+           : k == kN + 1 ? _mm512_mask_loadu_ps(minus_inf, mask_of(v), row + v * V::width)
+                         : _mm512_loadu_ps(row + v * V::width);
+  }
+  if constexpr (kIndexed) {
+    for (int64_t k = 0; k < kHave; ++k)
+      offset[k] = zero;
+  }
+  // The right candidate wins only when strictly greater; its offset is its own plus `distance`.
+  auto combine = [&](F& value, F& off, F right_value, F right_off,
+                     float distance) LOL_INLINE_LAMBDA {
+    if constexpr (kIndexed) {
+      const __mmask16 greater = _mm512_cmp_ps_mask(right_value, value, _CMP_GT_OQ);
+      value = _mm512_mask_blend_ps(greater, value, right_value);
+      off = _mm512_mask_add_ps(off, greater, right_off, _mm512_set1_ps(distance));
+    } else {
+      value = _mm512_max_ps(right_value, value);
+      (void)off, (void)right_off, (void)distance;
+    }
+  };
+  auto level = [&](auto shift) LOL_INLINE_LAMBDA {
+    constexpr int64_t kShift = decltype(shift)::value;
+    // Ascending and in place: vector k reads vector k + 1's m_s before it becomes m_2s. The
+    // vector after the last held is -inf (beyond the row), or its lanes are not used.
+    for (int64_t k = 0; k < kHave; ++k) {
+      const F next = k + 1 < kHave ? m[k + 1 < kHave ? k + 1 : k] : minus_inf;
+      const F right = lanes_ahead<kShift>(m[k], next);
+      if constexpr (kIndexed) {
+        const F next_off = k + 1 < kHave ? offset[k + 1 < kHave ? k + 1 : k] : zero;
+        combine(m[k], offset[k], right, lanes_ahead<kShift>(offset[k], next_off),
+                static_cast<float>(kShift));
+      } else {
+        F unused = zero;
+        combine(m[k], unused, right, unused, 0.0f);
+      }
+    }
+  };
+  level(std::integral_constant<int64_t, 1>{});
+  if constexpr (kPower >= 4) level(std::integral_constant<int64_t, 2>{});
+  if constexpr (kPower >= 8) level(std::integral_constant<int64_t, 4>{});
+  if constexpr (kPower >= 16) level(std::integral_constant<int64_t, 8>{});
+  const F first_column =
+      _mm512_add_ps(V::iota(), _mm512_set1_ps(static_cast<float>(c0 * V::width - kRadius)));
+  for (int64_t k = 1; k <= kN; ++k) {
+    const int64_t v = c0 + k - 1;
+    const __mmask16 lanes = !kRightReal && k == kN ? tail_lanes : static_cast<__mmask16>(0xffff);
+    F value = lanes_ahead<V::width - kRadius>(m[k - 1], m[k]);
+    const F right = lanes_ahead<V::width - kRightStart>(m[k - 1], m[k]);
+    if constexpr (kIndexed) {
+      F off = lanes_ahead<V::width - kRadius>(offset[k - 1], offset[k]);
+      combine(value, off, right, lanes_ahead<V::width - kRightStart>(offset[k - 1], offset[k]),
+              static_cast<float>(kRadius - kRightStart));
+      const F column = _mm512_add_ps(
+          off, _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width))));
+      _mm512_mask_storeu_ps(col_out + v * V::width, lanes,
+                            _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
+    } else {
+      F unused = zero;
+      combine(value, unused, right, unused, 0.0f);
+    }
+    _mm512_mask_storeu_ps(out + v * V::width, lanes, value);
+  }
+}
+
+template <int64_t kRadius, bool kIndexed>
+void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, int64_t t_stride,
+                              float* argcol) noexcept {
+  static_assert(kRadius >= 1 && kRadius <= 15, "windows of 3 .. 31 taps");
+  const int64_t vectors = (w + V::width - 1) / V::width;
+  const int64_t tail = w - (vectors - 1) * V::width;  // 1 .. 16 columns in the last vector
+  const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
+  for (int64_t i = 0; i < h; ++i) {
+    const float* row = a + i * w;
+    float* out = t + i * t_stride;
+    float* col_out = kIndexed ? argcol + i * w : nullptr;
+    int64_t c0 = 0;
+    for (; c0 + kRowChunk < vectors; c0 += kRowChunk) {
+      row_chunk_in_registers<kRadius, kIndexed, kRowChunk, true>(row, c0, vectors, tail_lanes, out,
+                                                                 col_out);
+    }
+    auto last = [&](auto n) LOL_INLINE_LAMBDA {
+      row_chunk_in_registers<kRadius, kIndexed, decltype(n)::value, false>(
+          row, c0, vectors, tail_lanes, out, col_out);
+    };
+    static_assert(kRowChunk == 4, "the last chunk's sizes below");
+    switch (vectors - c0) {
+      case 1:
+        last(std::integral_constant<int64_t, 1>{});
+        break;
+      case 2:
+        last(std::integral_constant<int64_t, 2>{});
+        break;
+      case 3:
+        last(std::integral_constant<int64_t, 3>{});
+        break;
+      default:
+        last(std::integral_constant<int64_t, 4>{});
+        break;
+    }
+  }
+}
+
+// Calls dilate_rows_in_registers for r in [1, kInRegistersMaxRadius].
+template <int64_t kRadius = 1>
+void dilate_rows_in_registers_at(int64_t r, const float* a, int64_t h, int64_t w, float* t,
+                                 int64_t t_stride, float* argcol) noexcept {
+  if constexpr (kRadius <= kInRegistersMaxRadius) {
+    if (r == kRadius) {
+      if (argcol) return dilate_rows_in_registers<kRadius, true>(a, h, w, t, t_stride, argcol);
+      return dilate_rows_in_registers<kRadius, false>(a, h, w, t, t_stride, nullptr);
+    }
+    dilate_rows_in_registers_at<kRadius + 1>(r, a, h, w, t, t_stride, argcol);
+  } else {
+    __builtin_trap();
+  }
+}
+#endif
+
 // Column pass, direct, 1 <= r <= kDirectMaxRadius: out[i] = max t[max(0, i-r) .. min(h-1, i+r)].
 inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t r, float* out,
                                   float* argrow) noexcept {
@@ -740,6 +909,10 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
           argcol[i * w + j] = index_bits(j);
       }
     }
+#ifdef LOL_TARGET_AVX512
+  } else if (rh <= kInRegistersMaxRadius && (!want_index || w < kFloatIndexLimit)) {
+    dilate_rows_in_registers_at(rh, a, h, w, t, t_stride, argcol);
+#endif
   } else if (rh <= direct_max) {
     dilate_rows_direct(a, h, w, rh, t, argcol, rows);
   } else {

@@ -63,6 +63,12 @@ inline constexpr int64_t kDirectMaxRadiusIndexedHuge = 7;
 // one plane took 0.98-1.02x at 64 x 64, 0.90-0.95x at 128 x 128 and 0.85-0.88x at 192 x 192 at
 // r = 3 and 4 (medians of 600).
 inline constexpr int64_t kDirectMaxRadiusColumns = 4;
+// On AVX-512 the row pass runs in registers up to here, at every width, with or without indices,
+// instead of the direct scans and van Herk (dilate_rows_in_registers in dilate_kernels.inl). On
+// the Zen 5 machine the loss at (32, 3, 64, 64) took 0.90x at r = 1, 0.83-0.85x at r = 2,
+// 0.87-0.89x at r = 4 and 1.00x at r = 8; lol_dilate 0.64-0.80x from r = 2 to 15 at 64 x 64 and
+// 256 x 256 (1.02x at 256 x 256, r = 1) and at 1024 x 1024 from r = 8 (r <= 5 rolls, unchanged).
+inline constexpr int64_t kInRegistersMaxRadius = 15;
 inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
 // Planes of at least this many pixels (512 KB of row maxima, half of this machine's L2) dilate
 // rolling, row by row, when both passes are direct and no indices are wanted: their row maxima
