@@ -404,6 +404,30 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
+// On AVX-512, rows of 256 or more without indices stream through registers for 16 <= r <= 63
+// (dilate_rows_streaming: windows of 33 to 63 taps double to 32, of 65 to 127 to 64), unless a
+// window reaches both ends of its row. Rows of 256 + 44 (a last vector of 12), 1029 (of 5) and
+// 256 (whole vectors); radii on both sides of 16, 31/32 and 63.
+TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
+  const Dims planes[] = {{2, 1, 4, 300}, {1, 1, 3, 1029}, {1, 1, 5, 256}};
+  for (const Dims& d : planes) {
+    for (const Kind kind : {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::neg_inf}) {
+      const uint32_t seed =
+          static_cast<uint32_t>(d.height * 6151 + d.width + static_cast<int>(kind));
+      const std::vector<float> a = MakeData(d, kind, seed);
+      const std::vector<float> grad_out = MakeSeed(d, seed + 1);
+      for (const int32_t r : {15, 16, 17, 24, 31, 32, 33, 40, 47, 48, 62, 63, 64, 127, 128}) {
+        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " +
+                     KindName(kind) + ", radius " + std::to_string(r));
+        const Reference ref = RefDilate(d, a, r, grad_out);
+        const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
+        ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
+        ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
+      }
+    }
+  }
+}
+
 // Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 5
 // (kDirectMaxRadiusValuesHuge), and van Herk takes over from r = 6; with indices (the backward's
 // forward pass) the direct scans run up to r = 7, with unrolled windows of 15 taps.

@@ -429,6 +429,99 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
   }
 }
 
+// The row pass in registers without indices for kInRegistersMaxRadius < r <= kStreamingMaxRadius
+// (windows of 33 to 127 taps): the same doubling, streamed along the row a vector at a time.
+// Iteration t loads vector t (-inf beyond the row) and takes each doubling a step further on the
+// vectors before it: m_2 of t - 1, m_4 of t - 2, m_8 of t - 3, m_16 of t - 4 (in-vector shifts),
+// then m_32 of t - 5 = m_16 of t - 5 (+) m_16 of t - 4, and m_64 of t - 7 = m_32 of t - 7 (+)
+// m_32 of t - 5 (whole vectors). Output vector k, once m_P of k is made, is m_P[j - r] (+)
+// m_P[j + r - P + 1] from the last few m_P vectors. Every running value starts as -inf, which is
+// what each of them holds before the row (their ranges end before column 0 at t = 0).
+template <int64_t kRadius>
+void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
+                           int64_t t_stride) noexcept {
+  using F = __m512;
+  constexpr int64_t kTaps = 2 * kRadius + 1;
+  static_assert(kTaps >= 32 && kTaps < 128, "windows of 33 .. 127 taps");
+  constexpr int64_t kPower = kTaps >= 64 ? 64 : 32;
+  constexpr int64_t kLag = kPower == 64 ? 7 : 5;  // m_P of vector t - kLag is made at t
+  constexpr int64_t kRightStart = kPower - 1 - kRadius;
+  constexpr int64_t kLeftVectors = kRadius / V::width, kLeftLanes = kRadius % V::width;
+  constexpr int64_t kRightVectors = kRightStart / V::width, kRightLanes = kRightStart % V::width;
+  constexpr int64_t kRing = kLeftVectors + 2;  // m_P of k - kLeftVectors - 1 .. k
+  static_assert(kRightVectors <= kLeftVectors, "the right range starts no earlier");
+  const int64_t vectors = (w + V::width - 1) / V::width;
+  const int64_t tail = w - (vectors - 1) * V::width;
+  const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
+  const F minus_inf = _mm512_set1_ps(kMinusInf);
+  auto join = [](F earlier, F later) LOL_INLINE_LAMBDA { return _mm512_max_ps(later, earlier); };
+  // Lanes from `back` vectors and `lanes` lanes before vector k's (ring[kRing - 1] is k's).
+  auto before = [](const F* ring, auto vectors_back, auto lanes_back) LOL_INLINE_LAMBDA {
+    constexpr int64_t kBack = decltype(vectors_back)::value, kLanes = decltype(lanes_back)::value;
+    if constexpr (kLanes == 0) {
+      return ring[kRing - 1 - kBack];
+    } else {
+      return lanes_ahead<V::width - kLanes>(ring[kRing - 2 - kBack], ring[kRing - 1 - kBack]);
+    }
+  };
+  for (int64_t i = 0; i < h; ++i) {
+    const float* row = a + i * w;
+    float* out = t_out + i * t_stride;
+    F x_prev = minus_inf, m2_prev = minus_inf, m4_prev = minus_inf, m8_prev = minus_inf;
+    F m16_prev = minus_inf, m32[2] = {minus_inf, minus_inf};  // m_32 of t - 6, t - 7
+    F ring[kRing];
+    for (int64_t r = 0; r < kRing; ++r)
+      ring[r] = minus_inf;
+    // Vector t in (x; -inf beyond the row), m_P of t - kLag into the ring.
+    auto load = [&](int64_t t) LOL_INLINE_LAMBDA {
+      const bool inside = t < vectors;
+      const __mmask16 lanes =
+          inside ? (t == vectors - 1 ? tail_lanes : static_cast<__mmask16>(0xffff)) : 0;
+      return _mm512_mask_loadu_ps(minus_inf, lanes, row + (inside ? t : 0) * V::width);
+    };
+    auto step = [&](F x) LOL_INLINE_LAMBDA {
+      const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));      // vector t - 1
+      const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));   // t - 2
+      const F m8 = join(m4_prev, lanes_ahead<4>(m4_prev, m4));   // t - 3
+      const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));  // t - 4
+      const F m32_now = join(m16_prev, m16);                     // t - 5
+      x_prev = x, m2_prev = m2, m4_prev = m4, m8_prev = m8, m16_prev = m16;
+      F made;  // m_P of vector t - kLag
+      if constexpr (kPower == 32) {
+        made = m32_now;
+      } else {
+        made = join(m32[1], m32_now);  // m_32 of t - 7 and of t - 5
+        m32[1] = m32[0];
+        m32[0] = m32_now;
+      }
+      for (int64_t r = 0; r + 1 < kRing; ++r)
+        ring[r] = ring[r + 1];
+      ring[kRing - 1] = made;
+    };
+    auto output = [&](int64_t k, __mmask16 store_lanes) LOL_INLINE_LAMBDA {
+      const F left = before(ring, std::integral_constant<int64_t, kLeftVectors>{},
+                            std::integral_constant<int64_t, kLeftLanes>{});
+      const F right = before(ring, std::integral_constant<int64_t, kRightVectors>{},
+                             std::integral_constant<int64_t, kRightLanes>{});
+      _mm512_mask_storeu_ps(out + k * V::width, store_lanes, join(left, right));
+    };
+    for (int64_t t = 0; t < kLag; ++t)
+      step(load(t));
+    // Whole vectors in and out, unrolled so that the running values' moves from one step to the
+    // next become renamings; then the row's last vector and the -inf beyond it.
+    int64_t k = 0;
+#pragma GCC unroll 4
+    for (; k + kLag + 1 < vectors; ++k) {
+      step(_mm512_loadu_ps(row + (k + kLag) * V::width));
+      output(k, 0xffff);
+    }
+    for (; k < vectors; ++k) {
+      step(load(k + kLag));
+      output(k, k == vectors - 1 ? tail_lanes : static_cast<__mmask16>(0xffff));
+    }
+  }
+}
+
 // Calls dilate_rows_in_registers for r in [1, kInRegistersMaxRadius].
 template <int64_t kRadius = 1>
 void dilate_rows_in_registers_at(int64_t r, const float* a, int64_t h, int64_t w, float* t,
@@ -439,6 +532,17 @@ void dilate_rows_in_registers_at(int64_t r, const float* a, int64_t h, int64_t w
       return dilate_rows_in_registers<kRadius, false>(a, h, w, t, t_stride, nullptr);
     }
     dilate_rows_in_registers_at<kRadius + 1>(r, a, h, w, t, t_stride, argcol);
+  } else {
+    __builtin_trap();
+  }
+}
+
+template <int64_t kRadius = kInRegistersMaxRadius + 1>
+void dilate_rows_streaming_at(int64_t r, const float* a, int64_t h, int64_t w, float* t,
+                              int64_t t_stride) noexcept {
+  if constexpr (kRadius <= kStreamingMaxRadius) {
+    if (r == kRadius) return dilate_rows_streaming<kRadius>(a, h, w, t, t_stride);
+    dilate_rows_streaming_at<kRadius + 1>(r, a, h, w, t, t_stride);
   } else {
     __builtin_trap();
   }
@@ -912,6 +1016,9 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
 #ifdef LOL_TARGET_AVX512
   } else if (rh <= kInRegistersMaxRadius && (!want_index || w < kFloatIndexLimit)) {
     dilate_rows_in_registers_at(rh, a, h, w, t, t_stride, argcol);
+  } else if (!want_index && rh <= kStreamingMaxRadius && w >= kStreamingMinWidth &&
+             2 * rh < w - 1) {
+    dilate_rows_streaming_at(rh, a, h, w, t, t_stride);
 #endif
   } else if (rh <= direct_max) {
     dilate_rows_direct(a, h, w, rh, t, argcol, rows);
