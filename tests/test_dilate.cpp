@@ -187,6 +187,7 @@ enum class Kind {
   all_neg_inf,  // every element -inf
   large_neg,    // -FLT_MAX, -1e38, -3e38 and a few -inf
   signed_zero,  // -0 and +0 (equal under <, different bits)
+  mostly_zero,  // +0 but for whole rows of values and a few -0 (E's flat parts and its edges)
 };
 
 const char* KindName(Kind k) {
@@ -205,6 +206,8 @@ const char* KindName(Kind k) {
       return "large_neg";
     case Kind::signed_zero:
       return "signed_zero";
+    case Kind::mostly_zero:
+      return "mostly_zero";
   }
   return "?";
 }
@@ -242,6 +245,12 @@ std::vector<float> MakeData(const Dims& d, Kind kind, uint32_t seed) {
       case Kind::signed_zero:
         a[k] = pick(rng) % 2 == 0 ? -0.0f : 0.0f;
         break;
+      case Kind::mostly_zero: {
+        const int64_t row = static_cast<int64_t>(k) / d.width;
+        const int p = percent(rng);
+        a[k] = row % 5 == 2 && p < 30 ? uniform(rng) : p < 1 ? -0.0f : 0.0f;
+        break;
+      }
     }
   }
   return a;
@@ -348,11 +357,13 @@ std::vector<SweepCase> SweepCases() {
       {1, 1, 1, 65},  {1, 1, 65, 1},  {1, 1, 2, 33}, {1, 1, 33, 2}, {1, 1, 4, 65}, {1, 1, 65, 4},
       {1, 1, 17, 33}, {1, 1, 31, 15}, {1, 1, 9, 17}, {1, 1, 16, 8}, {2, 3, 5, 3},  {2, 3, 17, 33},
       {2, 3, 15, 31}, {2, 2, 6, 16},  {3, 2, 7, 1},  {1, 5, 1, 9},  {1, 1, 3, 80}, {1, 1, 4, 129}};
-  const Kind all_kinds[] = {Kind::random,      Kind::small_ints, Kind::all_equal,  Kind::neg_inf,
-                            Kind::all_neg_inf, Kind::large_neg,  Kind::signed_zero};
+  const Kind all_kinds[] = {Kind::random,      Kind::small_ints,  Kind::all_equal,
+                            Kind::neg_inf,     Kind::all_neg_inf, Kind::large_neg,
+                            Kind::signed_zero, Kind::mostly_zero};
   // The two large planes (the reference's cost grows with r^2) with the kinds that matter most.
   const std::vector<Dims> large = {{1, 1, 63, 65}, {1, 1, 64, 64}};
-  const Kind large_kinds[] = {Kind::random, Kind::small_ints, Kind::neg_inf, Kind::large_neg};
+  const Kind large_kinds[] = {Kind::random, Kind::small_ints, Kind::neg_inf, Kind::large_neg,
+                              Kind::mostly_zero};
   // Wide planes (>= 512 columns) switch from the direct scan to van Herk at a larger radius.
   const std::vector<Dims> wide = {{1, 1, 5, 517}, {1, 1, 18, 520}};
   const Kind wide_kinds[] = {Kind::random, Kind::small_ints, Kind::signed_zero};

@@ -331,6 +331,35 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
            : k == kN + 1 ? _mm512_mask_loadu_ps(minus_inf, mask_of(v), row + v * V::width)
                          : _mm512_loadu_ps(row + v * V::width);
   }
+  // Every value of the windows +0 (E's flat parts): each window's first element, +0, and its
+  // column, j - r clamped to 0, without the doubling. The lanes filled with -inf are left out.
+  if constexpr (kIndexed) {
+    __m512i bits = c0 > 0 ? _mm512_castps_si512(m[0]) : _mm512_setzero_si512();
+    for (int64_t k = 1; k < kHave; ++k) {
+      const __mmask16 real = !kRightReal && k == kN ? tail_lanes
+                             : k == kN + 1          ? mask_of(c0 + kN)
+                                                    : static_cast<__mmask16>(0xffff);
+      bits = _mm512_or_si512(bits, _mm512_maskz_mov_epi32(real, _mm512_castps_si512(m[k])));
+    }
+    if (_mm512_test_epi32_mask(bits, bits) == 0) {
+      const F first_column =
+          _mm512_add_ps(V::iota(), _mm512_set1_ps(static_cast<float>(c0 * V::width - kRadius)));
+      for (int64_t k = 1; k <= kN; ++k) {
+        const int64_t v = c0 + k - 1;
+        const __mmask16 lanes =
+            !kRightReal && k == kN ? tail_lanes : static_cast<__mmask16>(0xffff);
+        if constexpr (kIndexed) {
+          const F column =
+              _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width)));
+          _mm512_mask_storeu_ps(
+              col_out + v * V::width, lanes,
+              _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
+        }
+        _mm512_mask_storeu_ps(out + v * V::width, lanes, zero);
+      }
+      return;
+    }
+  }
   if constexpr (kIndexed) {
     for (int64_t k = 0; k < kHave; ++k)
       offset[k] = zero;
