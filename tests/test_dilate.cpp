@@ -391,6 +391,22 @@ std::string SweepName(const ::testing::TestParamInfo<SweepCase>& info) {
 
 INSTANTIATE_TEST_SUITE_P(Dilate, DilateSweep, ::testing::ValuesIn(SweepCases()), SweepName);
 
+// The library's forward and backward (NCHW, one thread) against the reference, bit for bit, on
+// data of `kind` at each radius.
+void ExpectBitwiseAtRadii(const Dims& d, Kind kind, uint32_t seed,
+                          const std::vector<int32_t>& radii) {
+  const std::vector<float> a = MakeData(d, kind, seed);
+  const std::vector<float> grad_out = MakeSeed(d, seed + 1);
+  for (const int32_t r : radii) {
+    SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " +
+                 KindName(kind) + ", radius " + std::to_string(r));
+    const Reference ref = RefDilate(d, a, r, grad_out);
+    const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
+    ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
+    ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
+  }
+}
+
 // Planes of 2^17 pixels or more dilate without indices rolling, row by row (kRollingMinPixels in
 // src/kernels/kernel_table.hpp), at every radius whose passes are both direct (up to 2, and up
 // to 4 on planes 512 or more wide). The sweep's planes are smaller, so these have their own test:
@@ -399,18 +415,9 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   const Dims planes[] = {{1, 1, 363, 363}, {1, 1, 130, 1031}, {2, 1, 257, 513}};
   for (const Dims& d : planes) {
     for (const Kind kind : {Kind::random, Kind::signed_zero, Kind::neg_inf, Kind::small_ints}) {
-      const uint32_t seed =
-          static_cast<uint32_t>(d.height * 7919 + d.width + static_cast<int>(kind));
-      const std::vector<float> a = MakeData(d, kind, seed);
-      const std::vector<float> grad_out = MakeSeed(d, seed + 1);
-      for (int32_t r = 1; r <= 6; ++r) {
-        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " +
-                     KindName(kind) + ", radius " + std::to_string(r));
-        const Reference ref = RefDilate(d, a, r, grad_out);
-        const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
-        ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
-        ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
-      }
+      ExpectBitwiseAtRadii(
+          d, kind, static_cast<uint32_t>(d.height * 7919 + d.width + static_cast<int>(kind)),
+          {1, 2, 3, 4, 5, 6});
     }
   }
 }
@@ -423,18 +430,9 @@ TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
   const Dims planes[] = {{2, 1, 4, 300}, {1, 1, 3, 1029}, {1, 1, 5, 256}};
   for (const Dims& d : planes) {
     for (const Kind kind : {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::neg_inf}) {
-      const uint32_t seed =
-          static_cast<uint32_t>(d.height * 6151 + d.width + static_cast<int>(kind));
-      const std::vector<float> a = MakeData(d, kind, seed);
-      const std::vector<float> grad_out = MakeSeed(d, seed + 1);
-      for (const int32_t r : {15, 16, 17, 24, 31, 32, 33, 40, 47, 48, 62, 63, 64, 127, 128}) {
-        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " +
-                     KindName(kind) + ", radius " + std::to_string(r));
-        const Reference ref = RefDilate(d, a, r, grad_out);
-        const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
-        ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
-        ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
-      }
+      ExpectBitwiseAtRadii(
+          d, kind, static_cast<uint32_t>(d.height * 6151 + d.width + static_cast<int>(kind)),
+          {15, 16, 17, 24, 31, 32, 33, 40, 47, 48, 62, 63, 64, 127, 128});
     }
   }
 }
@@ -444,18 +442,8 @@ TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
 // forward pass) the direct scans run up to r = 7, with unrolled windows of 15 taps.
 TEST(DilateRolling, HugePlanesMatchBruteForceBitwise) {
   const Dims d{1, 1, 1024, 1025};
-  for (const Kind kind : {Kind::random, Kind::signed_zero}) {
-    const uint32_t seed = 17 + static_cast<uint32_t>(kind);
-    const std::vector<float> a = MakeData(d, kind, seed);
-    const std::vector<float> grad_out = MakeSeed(d, seed + 1);
-    for (const int32_t r : {5, 6, 7, 8}) {
-      SCOPED_TRACE(std::string(KindName(kind)) + ", radius " + std::to_string(r));
-      const Reference ref = RefDilate(d, a, r, grad_out);
-      const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
-      ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
-      ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
-    }
-  }
+  for (const Kind kind : {Kind::random, Kind::signed_zero})
+    ExpectBitwiseAtRadii(d, kind, 17 + static_cast<uint32_t>(kind), {5, 6, 7, 8});
 }
 
 // The loss's vanish seeds are zero away from prev's edges. Up to r = 6 the backward gathers,

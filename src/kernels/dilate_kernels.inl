@@ -292,19 +292,6 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
 // it (where a -inf window's first maximum lies) are clamped to 0, as the padded scan does.
 constexpr int64_t kRowChunk = 4;
 
-// Lane l: lane l + kShift of cur, then next's (0 <= kShift <= 16).
-template <int64_t kShift>
-LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
-  if constexpr (kShift == 0) {
-    return cur;
-  } else if constexpr (kShift == 16) {
-    return next;
-  } else {
-    return _mm512_castsi512_ps(
-        _mm512_alignr_epi32(_mm512_castps_si512(next), _mm512_castps_si512(cur), kShift));
-  }
-}
-
 // Output vectors c0 .. c0 + kN - 1 of a row of `vectors` vectors (the last one has tail_lanes),
 // with vector c0 - 1 before them and, when kRightReal, vector c0 + kN after them (else they end
 // the row). offset: each range's first maximum, from the range's start, as a float.
@@ -348,13 +335,11 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
         const int64_t v = c0 + k - 1;
         const __mmask16 lanes =
             !kRightReal && k == kN ? tail_lanes : static_cast<__mmask16>(0xffff);
-        if constexpr (kIndexed) {
-          const F column =
-              _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width)));
-          _mm512_mask_storeu_ps(
-              col_out + v * V::width, lanes,
-              _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
-        }
+        const F column =
+            _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width)));
+        _mm512_mask_storeu_ps(
+            col_out + v * V::width, lanes,
+            _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
         _mm512_mask_storeu_ps(out + v * V::width, lanes, zero);
       }
       return;

@@ -47,13 +47,11 @@ static_assert(V::width == 16, "the AVX-512 target's vectors hold 16 floats");
 
 // before's last lane, then cur's lanes but its last: each lane's left neighbour.
 inline V::F lanes_shifted_right(V::F cur, V::F before) noexcept {
-  return _mm512_castsi512_ps(
-      _mm512_alignr_epi32(_mm512_castps_si512(cur), _mm512_castps_si512(before), 15));
+  return lanes_ahead<15>(before, cur);
 }
 // cur's lanes but its first, then after's first lane: each lane's right neighbour.
 inline V::F lanes_shifted_left(V::F cur, V::F after) noexcept {
-  return _mm512_castsi512_ps(
-      _mm512_alignr_epi32(_mm512_castps_si512(after), _mm512_castps_si512(cur), 1));
+  return lanes_ahead<1>(cur, after);
 }
 inline V::F first_lane_everywhere(V::F v) noexcept {
   return _mm512_broadcastss_ps(_mm512_castps512_ps128(v));

@@ -193,3 +193,19 @@ constexpr int64_t min_i64(int64_t a, int64_t b) noexcept {
 constexpr int64_t max_i64(int64_t a, int64_t b) noexcept {
   return a > b ? a : b;
 }
+
+#ifdef LOL_TARGET_AVX512
+// AVX-512 alone (the rows kept in registers by E, its backward and the dilation's row pass):
+// lane l is lane l + kShift of cur, then next's (0 <= kShift <= 16), one valignd.
+template <int64_t kShift>
+LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
+  if constexpr (kShift == 0) {
+    return cur;
+  } else if constexpr (kShift == 16) {
+    return next;
+  } else {
+    return _mm512_castsi512_ps(
+        _mm512_alignr_epi32(_mm512_castps_si512(next), _mm512_castps_si512(cur), kShift));
+  }
+}
+#endif
