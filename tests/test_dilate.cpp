@@ -349,14 +349,16 @@ TEST_P(DilateSweep, MatchesBruteForceBitwise) {
 }
 
 std::vector<SweepCase> SweepCases() {
-  // Widths 1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 31, 33, 65: vector bodies and scalar tails; 80 and
-  // 129, rows of 5 and 9 vectors of 16 (the last of one float): AVX-512's in-register row pass
-  // takes 4 at a time with the vectors beside them, then the rest.
+  // Widths 1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 31, 33, 65: vector bodies and scalar tails; 80,
+  // 96, 100 and 129, rows of 5, 6, 7 and 9 vectors of 16 (the last of 4 floats in 100, of 1 in
+  // 129): AVX-512's in-register row pass takes 4 at a time with the vectors beside them, then the
+  // last 1 to 4.
   const std::vector<Dims> small = {
       {1, 1, 1, 1},   {1, 1, 1, 7},   {1, 1, 7, 1},  {1, 1, 2, 2},  {1, 1, 5, 3},  {1, 1, 3, 5},
       {1, 1, 1, 65},  {1, 1, 65, 1},  {1, 1, 2, 33}, {1, 1, 33, 2}, {1, 1, 4, 65}, {1, 1, 65, 4},
       {1, 1, 17, 33}, {1, 1, 31, 15}, {1, 1, 9, 17}, {1, 1, 16, 8}, {2, 3, 5, 3},  {2, 3, 17, 33},
-      {2, 3, 15, 31}, {2, 2, 6, 16},  {3, 2, 7, 1},  {1, 5, 1, 9},  {1, 1, 3, 80}, {1, 1, 4, 129}};
+      {2, 3, 15, 31}, {2, 2, 6, 16},  {3, 2, 7, 1},  {1, 5, 1, 9},  {1, 1, 3, 80}, {1, 1, 4, 129},
+      {1, 1, 5, 96},  {1, 1, 4, 100}};
   const Kind all_kinds[] = {Kind::random,      Kind::small_ints,  Kind::all_equal,
                             Kind::neg_inf,     Kind::all_neg_inf, Kind::large_neg,
                             Kind::signed_zero, Kind::mostly_zero};
@@ -366,7 +368,7 @@ std::vector<SweepCase> SweepCases() {
                               Kind::mostly_zero};
   // Wide planes (>= 512 columns) switch from the direct scan to van Herk at a larger radius.
   const std::vector<Dims> wide = {{1, 1, 5, 517}, {1, 1, 18, 520}};
-  const Kind wide_kinds[] = {Kind::random, Kind::small_ints, Kind::signed_zero};
+  const Kind wide_kinds[] = {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::mostly_zero};
   std::vector<SweepCase> cases;
   for (const Dims& d : wide) {
     for (const Kind k : wide_kinds)
@@ -423,13 +425,14 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
 }
 
 // On AVX-512, rows of 256 or more without indices stream through registers for 16 <= r <= 63
-// (dilate_rows_streaming: windows of 33 to 63 taps double to 32, of 65 to 127 to 64), unless a
-// window reaches both ends of its row. Rows of 256 + 44 (a last vector of 12), 1029 (of 5) and
-// 256 (whole vectors); radii on both sides of 16, 31/32 and 63.
+// (dilate_rows_streaming: windows of 33 to 63 taps double to 32, of 65 to 127 to 64). Rows of
+// 256 + 44 (a last vector of 12), 1029 (of 5) and 256 (whole vectors); radii on both sides of
+// 16, 31/32 and 63; 20 rows, where the column pass is van Herk and the row maxima are padded.
 TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
-  const Dims planes[] = {{2, 1, 4, 300}, {1, 1, 3, 1029}, {1, 1, 5, 256}};
+  const Dims planes[] = {{2, 1, 4, 300}, {1, 1, 3, 1029}, {1, 1, 5, 256}, {1, 1, 20, 300}};
   for (const Dims& d : planes) {
-    for (const Kind kind : {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::neg_inf}) {
+    for (const Kind kind :
+         {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::neg_inf, Kind::mostly_zero}) {
       ExpectBitwiseAtRadii(
           d, kind, static_cast<uint32_t>(d.height * 6151 + d.width + static_cast<int>(kind)),
           {15, 16, 17, 24, 31, 32, 33, 40, 47, 48, 62, 63, 64, 127, 128});

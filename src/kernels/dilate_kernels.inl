@@ -1030,8 +1030,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
 #ifdef LOL_TARGET_AVX512
   } else if (rh <= kInRegistersMaxRadius && (!want_index || w < kFloatIndexLimit)) {
     dilate_rows_in_registers_at(rh, a, h, w, t, t_stride, argcol);
-  } else if (!want_index && rh <= kStreamingMaxRadius && w >= kStreamingMinWidth &&
-             2 * rh < w - 1) {
+  } else if (!want_index && rh <= kStreamingMaxRadius && w >= kStreamingMinWidth) {
     dilate_rows_streaming_at(rh, a, h, w, t, t_stride);
 #endif
   } else if (rh <= direct_max) {
