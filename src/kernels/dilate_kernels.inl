@@ -467,6 +467,7 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
   const int64_t vectors = (w + V::width - 1) / V::width;
   const int64_t tail = w - (vectors - 1) * V::width;
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
+  static_assert(kStreamingMinWidth > (kLag + 1) * V::width, "a row outlasts the first steps");
   const F minus_inf = _mm512_set1_ps(kMinusInf);
   auto join = [](F earlier, F later) LOL_INLINE_LAMBDA { return _mm512_max_ps(later, earlier); };
   // Lanes from `back` vectors and `lanes` lanes before vector k's (ring[kRing - 1] is k's).
@@ -487,12 +488,6 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
     for (int64_t r = 0; r < kRing; ++r)
       ring[r] = minus_inf;
     // Vector t in (x; -inf beyond the row), m_P of t - kLag into the ring.
-    auto load = [&](int64_t t) LOL_INLINE_LAMBDA {
-      const bool inside = t < vectors;
-      const __mmask16 lanes =
-          inside ? (t == vectors - 1 ? tail_lanes : static_cast<__mmask16>(0xffff)) : 0;
-      return _mm512_mask_loadu_ps(minus_inf, lanes, row + (inside ? t : 0) * V::width);
-    };
     auto step = [&](F x) LOL_INLINE_LAMBDA {
       const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));      // vector t - 1
       const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));   // t - 2
@@ -519,19 +514,26 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
                              std::integral_constant<int64_t, kRightLanes>{});
       _mm512_mask_storeu_ps(out + k * V::width, store_lanes, join(left, right));
     };
-    for (int64_t t = 0; t < kLag; ++t)
-      step(load(t));
     // Whole vectors in and out, unrolled so that the running values' moves from one step to the
-    // next become renamings; then the row's last vector and the -inf beyond it.
+    // next become renamings; the first kLag steps and the last kLag + 1 (the row's last vector,
+    // then -inf) unrolled whole, with nothing to decide per step (at 256 x 256 those were a third
+    // of the steps, in a loop with a masked load and a branch each: lol_dilate took 0.84-0.88x
+    // from r = 16 to 48 without that loop).
+#pragma GCC unroll 8
+    for (int64_t t = 0; t < kLag; ++t)
+      step(_mm512_loadu_ps(row + t * V::width));
     int64_t k = 0;
 #pragma GCC unroll 4
     for (; k + kLag + 1 < vectors; ++k) {
       step(_mm512_loadu_ps(row + (k + kLag) * V::width));
       output(k, 0xffff);
     }
-    for (; k < vectors; ++k) {
-      step(load(k + kLag));
-      output(k, k == vectors - 1 ? tail_lanes : static_cast<__mmask16>(0xffff));
+    step(_mm512_mask_loadu_ps(minus_inf, tail_lanes, row + (vectors - 1) * V::width));
+    output(k++, 0xffff);
+#pragma GCC unroll 8
+    for (int64_t q = 1; q <= kLag; ++q, ++k) {
+      step(minus_inf);
+      output(k, q == kLag ? tail_lanes : static_cast<__mmask16>(0xffff));
     }
   }
 }
