@@ -244,8 +244,9 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   // Pass 1 in registers (see lanes_shifted_right), with zeros beyond both ends of the row; the
   // products' rows are not made.
   constexpr bool in_registers = true;
-  auto horizontal_in_registers = [&](int64_t i, auto tail_tag) {
+  auto horizontal_in_registers = [&](int64_t i, auto tail_tag, auto central_tag) {
     constexpr bool kTail = decltype(tail_tag)::value;
+    constexpr bool kCentral = decltype(central_tag)::value;
     using F = V::F;
     const float* g_row = g + i * w;
     const float* gxq_row = gxq + i * w;
@@ -258,6 +259,7 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
     const int64_t tail = w - (vectors - 1) * V::width;
     const int64_t whole = kTail ? vectors - 1 : vectors;
     const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
+    const __mmask16 last_lane = static_cast<__mmask16>(1u << (tail - 1));
     const F zeros = V::set(0.0f), half = V::set(0.5f);
     auto product = [&](const float* factor, int64_t v) {
       const int64_t j = v * V::width;
@@ -272,6 +274,10 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
         _mm512_mask_storeu_ps(row + v * V::width, tail_lanes, value);
       }
     };
+    // One lane of value plus addend, the others as they are.
+    auto add_at = [](F value, __mmask16 lane, F addend) {
+      return F(_mm512_mask_add_ps(value, lane, value, addend));
+    };
     F a_before = zeros, b_before = zeros;
     F a_here = product(gxq_row, 0), b_here = product(gyq_row, 0);
     for (int64_t v = 0; v < vectors; ++v) {
@@ -284,23 +290,24 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
       const F a_right = lanes_shifted_left(a_here, a_after);
       const F b_left = lanes_shifted_right(b_here, b_before);
       const F b_right = lanes_shifted_left(b_here, b_after);
-      store(as_row, v, central ? (a_left - a_right) * half : a_left - a_right);
-      store(bd_row, v, central ? b_here * half : (b_left + b_right) + (b_here + b_here));
+      F as = kCentral ? (a_left - a_right) * half : a_left - a_right;
+      F bd = kCentral ? b_here * half : (b_left + b_right) + (b_here + b_here);
+      // Padded columns -1 and w fold onto columns 0 and w - 1, in the lanes that hold them, in
+      // the order the buffered pass folds them (column 0 first).
+      if (v == 0) {
+        as = add_at(as, 1, kCentral ? F((zeros - a_here) * half) : F(zeros - a_here));
+        if (!kCentral) bd = add_at(bd, 1, b_here);
+      }
+      if (v + 1 == vectors) {
+        as = add_at(as, last_lane, kCentral ? F(a_here * half) : a_here);
+        if (!kCentral) bd = add_at(bd, last_lane, b_here);
+      }
+      store(as_row, v, as);
+      store(bd_row, v, bd);
       a_before = a_here;
       b_before = b_here;
       a_here = a_after;
       b_here = b_after;
-    }
-    const float a_first = g_row[0] * gxq_row[0], a_last = g_row[w - 1] * gxq_row[w - 1];
-    const float b_first = g_row[0] * gyq_row[0], b_last = g_row[w - 1] * gyq_row[w - 1];
-    if (central) {
-      as_row[0] = as_row[0] + (0.0f - a_first) * 0.5f;
-      as_row[w - 1] = as_row[w - 1] + a_last * 0.5f;
-    } else {
-      as_row[0] = as_row[0] + (0.0f - a_first);
-      as_row[w - 1] = as_row[w - 1] + a_last;
-      bd_row[0] = bd_row[0] + b_first;
-      bd_row[w - 1] = bd_row[w - 1] + b_last;
     }
   };
 #else
@@ -325,10 +332,17 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
   auto horizontal = [&](int64_t i) {
 #ifdef LOL_TARGET_AVX512
     if (in_registers) {
-      if (w % V::width == 0) {
-        horizontal_in_registers(i, std::false_type{});
+      auto with_tail = [&](auto central_tag) {
+        if (w % V::width == 0) {
+          horizontal_in_registers(i, std::false_type{}, central_tag);
+        } else {
+          horizontal_in_registers(i, std::true_type{}, central_tag);
+        }
+      };
+      if (central) {
+        with_tail(std::true_type{});
       } else {
-        horizontal_in_registers(i, std::true_type{});
+        with_tail(std::false_type{});
       }
       return;
     }
