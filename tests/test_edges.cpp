@@ -74,10 +74,19 @@ TEST_P(EdgesVsReference, ForwardMatches) {
   }
 }
 
-TEST_P(EdgesVsReference, BackwardMatchesReferenceAdjoint) {
-  const EdgeCase k = GetParam();
+// Values drawn uniformly from [lo, hi]: most pixels on E's ramp, the border columns and rows
+// included (the sprites seldom reach them), so that the backward's folds at the borders count.
+std::vector<float> noise_batch(const EdgeCase& k, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> value(k.lo, k.hi);
+  std::vector<float> x(static_cast<size_t>(k.b * k.c * k.h * k.w));
+  for (float& v : x)
+    v = value(rng);
+  return x;
+}
+
+void ExpectBackwardMatchesReferenceAdjoint(const EdgeCase& k, const std::vector<float>& x) {
   const ref::Dims d{k.b, k.c, k.h, k.w};
-  const auto x = sprite_batch(k, 12);
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   std::vector<float> g(x.size());
@@ -99,6 +108,14 @@ TEST_P(EdgesVsReference, BackwardMatchesReferenceAdjoint) {
   for (size_t q = 0; q < x.size(); ++q) {
     ASSERT_NEAR(grad[q], expect[q], 1e-5 * (scale + 1e-3)) << "element " << q;
   }
+}
+
+TEST_P(EdgesVsReference, BackwardMatchesReferenceAdjoint) {
+  ExpectBackwardMatchesReferenceAdjoint(GetParam(), sprite_batch(GetParam(), 12));
+}
+
+TEST_P(EdgesVsReference, BackwardMatchesReferenceAdjointOnNoise) {
+  ExpectBackwardMatchesReferenceAdjoint(GetParam(), noise_batch(GetParam(), 13));
 }
 
 TEST_P(EdgesVsReference, LayoutsAgreeBitwise) {
