@@ -74,7 +74,8 @@ inline constexpr int64_t kInRegistersMaxRadius = 15;
 // machine, against van Herk (lol_dilate of one plane, dlmopen pairs, both orders): 0.76-0.78x at
 // 256 x 256 and 0.63-0.67x at 1024 x 1024 at r = 16, 0.89-0.94x and 0.73-0.78x at r = 32,
 // 0.90-0.95x at r = 48 and 63 at 256 x 256; at 128 x 128 0.94x at r = 16 and 1.11x at r = 32, and
-// at 64 x 64 1.0-1.2x from r = 16 (the row's 4 vectors take 11 steps).
+// at 64 x 64 1.0-1.2x from r = 16 (the row's 4 vectors take 11 steps). With each row's first and
+// last steps unrolled since, another 0.79-0.88x at 256 x 256 from r = 16 to 48.
 inline constexpr int64_t kStreamingMaxRadius = 63;
 inline constexpr int64_t kStreamingMinWidth = 256;
 inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
