@@ -129,13 +129,21 @@ def main():
         a, b2, c = prev.numpy().copy(), pred0.numpy().copy(), np.empty_like(prev.numpy())
         stream = median_ms(lambda: np.add(a, b2, out=c), args.repeats * 4)
         for r in (1, 2, 4, 8):
+            # Each call's prediction is a fresh leaf on pred0's storage (detach, no copy): what
+            # is timed is the loss's forward and backward. The harness of earlier stops cloned
+            # pred0 instead, 1.57 MB copied inside the timed call; lol is also timed that way,
+            # in the same rounds, for comparison with those figures.
             def run_lol():
+                p = pred0.detach().requires_grad_(True)
+                lol.torch.locality_loss(p, prev, r, num_threads=threads).backward()
+
+            def run_lol_cloned():
                 p = pred0.clone().requires_grad_(True)
                 lol.torch.locality_loss(p, prev, r, num_threads=threads).backward()
 
             def run_torch(edges, dilate):
                 def go():
-                    p = pred0.clone().requires_grad_(True)
+                    p = pred0.detach().requires_grad_(True)
                     torch_loss(p, prev, r, edges, dilate).backward()
                 return go
 
@@ -144,20 +152,22 @@ def main():
             for edges, dilate in ((edges_careful, dilate_careful), (edges_literal, dilate_literal)):
                 got = float(torch_loss(pred0, prev, r, edges, dilate))
                 assert abs(got - expect) <= 1e-5 * abs(expect), (got, expect)
-            t_lol, t_careful = interleaved_medians_ms(
-                [run_lol, run_torch(edges_careful, dilate_careful)], args.repeats)
+            t_lol, t_careful, t_cloned = interleaved_medians_ms(
+                [run_lol, run_torch(edges_careful, dilate_careful), run_lol_cloned], args.repeats)
             t_literal = median_ms(run_torch(edges_literal, dilate_literal), max(3, args.repeats // 3))
-            rows.append((threads, r, t_careful, t_literal, t_lol, stream))
+            rows.append((threads, r, t_careful, t_literal, t_lol, stream, t_cloned))
     radius_rows = compare_radius(args.repeats * 5)
     print("| threads | r | PyTorch careful (ms) | PyTorch literal (ms) | lol (ms) | careful / lol | "
-          "literal / lol | streaming bound (ms) | lol / bound |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for threads, r, careful, literal, mine, stream in rows:
+          "literal / lol | streaming bound (ms) | lol / bound | lol with pred.clone() (ms) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for threads, r, careful, literal, mine, stream, cloned in rows:
         print(f"| {threads} | {r} | {careful:.2f} | {literal:.2f} | {mine:.3f} | "
               f"{careful / mine:.1f}x | {literal / mine:.1f}x | {stream:.3f} | "
-              f"{mine / stream:.1f}x |")
-    print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs (lol and the "
-          f"careful version interleaved, each timed on its second call in a row); lol {lol.version()} "
+              f"{mine / stream:.1f}x | {cloned:.3f} |")
+    print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs (lol, the "
+          f"careful version and lol after a clone of pred interleaved, each timed on its second "
+          f"call in a row; the leaf made by detach, the clone's copy of 1.57 MB in the last "
+          f"column only, the way earlier stops timed it); lol {lol.version()} "
           f"({lol.simd_target()}), torch {torch.__version__}, OMP_WAIT_POLICY="
           f"{os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
     print("\n| transition | PyTorch edges + OpenCV distance transform (ms) | lol.light_cone_radius "
@@ -170,7 +180,8 @@ def main():
         import json
         with open(args.json, "w") as f:
             json.dump({"loss": [dict(threads=t, r=r, careful_ms=c, literal_ms=l, lol_ms=m,
-                                     stream_ms=s) for t, r, c, l, m, s in rows],
+                                     stream_ms=s, lol_cloned_ms=k)
+                                for t, r, c, l, m, s, k in rows],
                        "radius": [dict(size=z, torch_opencv_ms=a, lol_ms=b)
                                   for z, a, b in radius_rows]}, f, indent=1)
 

@@ -64,12 +64,20 @@ def main(directory, output):
         md.append(f"| {label} | {measured} | {'yes' if met else 'no'} |")
 
     t1 = next(row for row in torch_rows if row["threads"] == 1 and row["r"] == 4)
+
+    def cloned(row):
+        # The harness before this field: a copy of pred inside each timed call.
+        if "lol_cloned_ms" not in row:
+            return ""
+        return (f"; with a clone of pred in each timed call, as earlier stops timed it: "
+                f"{row['lol_cloned_ms']:.2f} ms, {row['careful_ms'] / row['lol_cloned_ms']:.1f}x")
     lol_r4 = ms(loss(best, 0, 4, 1, 1))
     # Both timed in the same process: PyTorch and lol through the Python binding.
     ratio = t1["careful_ms"] / t1["lol_ms"]
     goal("loss + gradient (32, 3, 64, 64), r = 4, 1 thread: >= 40x the careful PyTorch version",
          f"{t1['careful_ms']:.1f} ms / {t1['lol_ms']:.2f} ms = {ratio:.1f}x (lol through the "
-         f"Python binding, same process; the C++ suite: {lol_r4:.2f} ms)", ratio >= 40)
+         f"Python binding, same process; the C++ suite: {lol_r4:.2f} ms{cloned(t1)})",
+         ratio >= 40)
 
     label = "... within 10x of the streaming bound (c = a + b over the same bytes)"
     stream = cv.get("BM_Stream")
