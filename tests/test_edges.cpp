@@ -152,7 +152,7 @@ INSTANTIATE_TEST_SUITE_P(OddSizes, EdgesVsReference,
 // Widths of whole vectors, where AVX-512 keeps each row's intermediate vectors in registers with
 // no masked vector at the end (edges_kernels.inl; the odd widths above end in one): one vector
 // (both ends in it), groups of four and the single vectors after them, one row and a few; and whole
-// AVX2 vectors.
+// AVX2 vectors. Rows of exactly four (64 wide) have an unrolled backward of their own.
 INSTANTIATE_TEST_SUITE_P(WholeVectorWidths, EdgesVsReference,
                          ::testing::Values(EdgeCase{1, 2, 1, 16, false, 0.05f, -1, 1},
                                            EdgeCase{2, 1, 5, 16, true, 0.05f, -1, 1},
@@ -161,7 +161,8 @@ INSTANTIATE_TEST_SUITE_P(WholeVectorWidths, EdgesVsReference,
                                            EdgeCase{2, 2, 3, 32, false, 0.05f, 0, 1},
                                            EdgeCase{1, 1, 2, 8, false, 0.05f, -1, 1},
                                            EdgeCase{1, 2, 2, 32, true, 0.05f, -1, 1},
-                                           EdgeCase{1, 1, 6, 24, true, 0.0f, -1, 1}));
+                                           EdgeCase{1, 1, 6, 24, true, 0.0f, -1, 1},
+                                           EdgeCase{1, 2, 5, 64, true, 0.05f, -1, 1}));
 
 TEST(Edges, FullContrastStraightEdgeIsOne) {
   // A vertical step from lo to hi: the two columns beside it have u = 1, E = 1; the rest 0.

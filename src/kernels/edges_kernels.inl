@@ -280,9 +280,11 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
     };
     F a_before = zeros, b_before = zeros;
     F a_here = product(gxq_row, 0), b_here = product(gyq_row, 0);
-    for (int64_t v = 0; v < vectors; ++v) {
+    // Vector v of a row of row_vectors (count's value, or `vectors` when that is 0).
+    auto step = [&](int64_t v, auto count) LOL_INLINE_LAMBDA {
+      const int64_t row_vectors = decltype(count)::value > 0 ? decltype(count)::value : vectors;
       F a_after = zeros, b_after = zeros;
-      if (v + 1 < vectors) {
+      if (v + 1 < row_vectors) {
         a_after = product(gxq_row, v + 1);
         b_after = product(gyq_row, v + 1);
       }
@@ -298,7 +300,7 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
         as = add_at(as, 1, kCentral ? F((zeros - a_here) * half) : F(zeros - a_here));
         if (!kCentral) bd = add_at(bd, 1, b_here);
       }
-      if (v + 1 == vectors) {
+      if (v + 1 == row_vectors) {
         as = add_at(as, last_lane, kCentral ? F(a_here * half) : a_here);
         if (!kCentral) bd = add_at(bd, last_lane, b_here);
       }
@@ -308,7 +310,20 @@ inline void edges_backward_plane(const EdgeParams& p, const float* g, const floa
       b_before = b_here;
       a_here = a_after;
       b_here = b_after;
+    };
+    if (!kTail && vectors == 4) {
+      // Rows of 64 (DIAMOND's frames) unrolled, each vector's place in the row known: the loss at
+      // (32, 3, 64, 64) took 0.97-0.98x. (Rows of one to four vectors, tails included, unrolled
+      // alike through a switch: 1.00x at 64.)
+      constexpr std::integral_constant<int64_t, 4> four{};
+      step(0, four);
+      step(1, four);
+      step(2, four);
+      step(3, four);
+      return;
     }
+    for (int64_t v = 0; v < vectors; ++v)
+      step(v, std::integral_constant<int64_t, 0>{});
   };
 #else
   constexpr bool in_registers = false;
