@@ -609,8 +609,62 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
     });
   };
   const int64_t interior_first = min_i64(r, h), interior_last = h - 1 - r;
-  for (int64_t i = 0; i < interior_first; ++i)
-    rows(i, i, min_i64(i + r, h - 1) + 1);
+  const int64_t bottom_first = max_i64(interior_last + 1, interior_first);
+  // The rows whose windows the plane's top or bottom clips, as running maxima: going down, a top
+  // row's window is the one above plus a row at its end (which wins only when greater); going up,
+  // a bottom row's is the one below plus a row at its start (which wins ties). The first maximum
+  // of each window, as the direct scan finds it: the same bits. Each clipped row scanned whole
+  // cost the loss at (32, 3, 64, 64), r = 4, about 3 %.
+  for_each_lane_overlap(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+    using O = decltype(ops);
+    using F = typename O::F;
+    auto at = [&](int64_t row) LOL_INLINE_LAMBDA { return O::load(t + row * w + j); };
+    auto put = [&](int64_t i, F value, F index) LOL_INLINE_LAMBDA {
+      O::store(out + i * w + j, value);
+      if (want_index) O::store(argrow + i * w + j, index);
+    };
+    auto append = [&](F& value, F& index, int64_t row) LOL_INLINE_LAMBDA {
+      const F v = at(row);
+      if (!want_index) {
+        value = O::max(v, value);
+        return;
+      }
+      const auto greater = v > value;
+      value = O::select(greater, v, value);
+      index = O::select(greater, O::set(index_bits(row)), index);
+    };
+    auto prepend = [&](F& value, F& index, int64_t row) LOL_INLINE_LAMBDA {
+      const F v = at(row);
+      if (!want_index) {
+        value = O::max(value, v);
+        return;
+      }
+      const auto keep = value > v;
+      value = O::select(keep, value, v);
+      index = O::select(keep, index, O::set(index_bits(row)));
+    };
+    if (interior_first > 0) {
+      F value = at(0), index = O::set(index_bits(0));
+      for (int64_t k = 1; k <= min_i64(r, h - 1); ++k)
+        append(value, index, k);
+      put(0, value, index);
+      for (int64_t i = 1; i < interior_first; ++i) {
+        if (i + r <= h - 1) append(value, index, i + r);
+        put(i, value, index);
+      }
+    }
+    if (bottom_first < h) {
+      const int64_t lo = max_i64(h - 1 - r, 0);
+      F value = at(lo), index = O::set(index_bits(lo));
+      for (int64_t k = lo + 1; k < h; ++k)
+        append(value, index, k);
+      put(h - 1, value, index);
+      for (int64_t i = h - 2; i >= bottom_first; --i) {
+        if (i - r >= 0) prepend(value, index, i - r);
+        put(i, value, index);
+      }
+    }
+  });
   int64_t blocks_end = interior_first;  // the interior four rows at a time
   if (interior_first + 3 <= interior_last && (!want_index || h < kFloatIndexLimit)) {
     with_taps(2 * r + 1, [&](auto taps) LOL_INLINE_LAMBDA {
@@ -627,8 +681,6 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
     });
   }
   if (blocks_end <= interior_last) rows(blocks_end, interior_last, 2 * r + 1);
-  for (int64_t i = max_i64(interior_last + 1, interior_first); i < h; ++i)
-    rows(i, i, min_i64(i + r, h - 1) - max_i64(i - r, 0) + 1);
 }
 
 // Both passes direct, without indices, on a plane too large for the row maxima to stay in cache:
