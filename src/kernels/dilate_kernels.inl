@@ -569,12 +569,12 @@ void dilate_rows_streaming_at(int64_t r, const float* a, int64_t h, int64_t w, f
 inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t r, float* out,
                                   float* argrow) noexcept {
   const bool want_index = argrow != nullptr;
-  // Output rows i .. last, whose windows all have `taps` rows: the interior in one dispatch of
-  // the window's length, the clipped rows at the ends one by one.
-  auto rows = [&](int64_t i_first, int64_t i_last, int64_t taps_count) {
-    with_taps(taps_count, [&](auto taps) LOL_INLINE_LAMBDA {
+  // Interior output rows i_first .. i_last one at a time (those the blocks of four below leave),
+  // whose windows are whole: 2r + 1 rows from i - r.
+  auto rows = [&](int64_t i_first, int64_t i_last) {
+    with_taps(2 * r + 1, [&](auto taps) LOL_INLINE_LAMBDA {
       for (int64_t i = i_first; i <= i_last; ++i) {
-        const int64_t lo = max_i64(i - r, 0);
+        const int64_t lo = i - r;
         const float* first = t + lo * w;
         constexpr int64_t kTaps = decltype(taps)::value;
         if (!want_index) {
@@ -680,7 +680,7 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
       }
     });
   }
-  if (blocks_end <= interior_last) rows(blocks_end, interior_last, 2 * r + 1);
+  if (blocks_end <= interior_last) rows(blocks_end, interior_last);
 }
 
 // Both passes direct, without indices, on a plane too large for the row maxima to stay in cache:
