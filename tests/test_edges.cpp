@@ -118,6 +118,19 @@ TEST_P(EdgesVsReference, BackwardMatchesReferenceAdjointOnNoise) {
   ExpectBackwardMatchesReferenceAdjoint(GetParam(), noise_batch(GetParam(), 13));
 }
 
+TEST(Edges, BackwardOnTheTiniestRampsMatchesReferenceAdjoint) {
+  // With no dead zone every nonzero gradient is on E's ramp, however small: noise of amplitude
+  // 1e-18 gives norms near 1e-18, whose backward factors ramp_scale / norm are near 1e17. The
+  // kernels divide by max(norm, FLT_MIN), which must leave such norms alone.
+  for (bool central : {false, true}) {
+    const EdgeCase k{1, 2, 7, 37, central, 0.0f, -1, 1};
+    auto x = noise_batch(k, 14);
+    for (float& v : x)
+      v *= 1e-18f;
+    ExpectBackwardMatchesReferenceAdjoint(k, x);
+  }
+}
+
 TEST_P(EdgesVsReference, LayoutsAgreeBitwise) {
   const EdgeCase k = GetParam();
   const ref::Dims d{k.b, k.c, k.h, k.w};

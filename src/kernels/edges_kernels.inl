@@ -22,10 +22,16 @@ LOL_ALWAYS_INLINE void edges_finish(const EdgeParams& p, const typename O::F* gx
     const auto ramp = (norm[u] - O::set(p.offset)) * O::set(p.ramp_scale);
     store(e_row + j, O::min(O::max(ramp, O::set(0.0f)), O::set(1.0f)));
     if (gxq_row) {
-      // On the ramp (0 < E < 1) norm > 0; off it the division's value is discarded.
+      // On the ramp (0 < E < 1) norm > 0, so norm >= the square root of the least denormal, above
+      // FLT_MIN: the max leaves it as it is. Off the ramp the quotient is discarded (it may be
+      // inf). Dividing by the max instead of by select(on_ramp, norm, 1) takes the ramp's
+      // subtract, multiply and compares off the division's critical path: on the Zen 5 machine
+      // the loss at (32, 3, 64, 64), r = 4, took 0.975-0.989x on sprites, 1.00x on noise.
       const auto on_ramp = O::both(ramp > O::set(0.0f), ramp < O::set(1.0f));
       const auto q = O::select(
-          on_ramp, O::set(p.ramp_scale) / O::select(on_ramp, norm[u], O::set(1.0f)), O::set(0.0f));
+          on_ramp,
+          O::set(p.ramp_scale) / O::max(norm[u], O::set(std::numeric_limits<float>::min())),
+          O::set(0.0f));
       store(gxq_row + j, gx[u] * q);
       store(gyq_row + j, gy[u] * q);
     }
