@@ -139,8 +139,11 @@ LOL_ALWAYS_INLINE void window_max_four_indexed(Row row, int64_t first_row, int64
           return Best{O::load(row(k) + j), O::set(static_cast<float>(k))};
         },
         [](const Best& a, const Best& b) LOL_INLINE_LAMBDA {
+          // O::max(b, a) is select(b > a, b, a) bit for bit, and need not wait for the compare
+          // (so in every indexed scan here): the loss at (32, 3, 64, 64), r = 4, took
+          // 0.965-0.989x on the Zen 5 machine (six comparisons), 0.98x on noise.
           const auto greater = b.value > a.value;
-          return Best{O::select(greater, b.value, a.value), O::select(greater, b.offset, a.offset)};
+          return Best{O::max(b.value, a.value), O::select(greater, b.offset, a.offset)};
         },
         [&](int64_t k, const Best& v) LOL_INLINE_LAMBDA {
           O::store(out + k * out_stride + j, v.value);
@@ -354,8 +357,8 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
                      float distance) LOL_INLINE_LAMBDA {
     if constexpr (kIndexed) {
       const __mmask16 greater = _mm512_cmp_ps_mask(right_value, value, _CMP_GT_OQ);
-      value = _mm512_mask_blend_ps(greater, value, right_value);
       off = _mm512_mask_add_ps(off, greater, right_off, _mm512_set1_ps(distance));
+      value = _mm512_max_ps(right_value, value);  // the blend by greater (window_max_four_indexed)
     } else {
       value = _mm512_max_ps(right_value, value);
       (void)off, (void)right_off, (void)distance;
@@ -596,7 +599,7 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
             for (int64_t u = 0; u < kLanes; ++u) {
               const auto v = O::load(first + k * w + j + u * O::width);
               const auto greater = v > best[u];
-              best[u] = O::select(greater, v, best[u]);
+              best[u] = O::max(v, best[u]);
               index[u] = O::select(greater, row_index, index[u]);
             }
           }
@@ -630,7 +633,7 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
         return;
       }
       const auto greater = v > value;
-      value = O::select(greater, v, value);
+      value = O::max(v, value);
       index = O::select(greater, O::set(index_bits(row)), index);
     };
     auto prepend = [&](F& value, F& index, int64_t row) LOL_INLINE_LAMBDA {
@@ -640,7 +643,7 @@ inline void dilate_columns_direct(const float* t, int64_t h, int64_t w, int64_t 
         return;
       }
       const auto keep = value > v;
-      value = O::select(keep, value, v);
+      value = O::max(value, v);
       index = O::select(keep, index, O::set(index_bits(row)));
     };
     if (interior_first > 0) {
