@@ -140,8 +140,9 @@ LOL_ALWAYS_INLINE void window_max_four_indexed(Row row, int64_t first_row, int64
         },
         [](const Best& a, const Best& b) LOL_INLINE_LAMBDA {
           // O::max(b, a) is select(b > a, b, a) bit for bit, and need not wait for the compare
-          // (so in every indexed scan here): the loss at (32, 3, 64, 64), r = 4, took
-          // 0.965-0.989x on the Zen 5 machine (six comparisons), 0.98x on noise.
+          // (likewise in dilate_columns_direct's other scans and the row pass in registers): the
+          // loss at (32, 3, 64, 64), r = 4, took 0.965-0.989x on the Zen 5 machine (six
+          // comparisons), 0.98x on noise. van Herk's chains so gained nothing (1.00x).
           const auto greater = b.value > a.value;
           return Best{O::max(b.value, a.value), O::select(greater, b.offset, a.offset)};
         },
