@@ -96,8 +96,8 @@ void dilate_backward(const char* api, const Shape& shape, const float* a, int32_
   const int workers = worker_count(num_threads, items);
   // dilated values, argcol, argrow; in NHWC three copied planes.
   int64_t scratch_size = kernels::dilate_scratch(h, w, radius);
-  if (kernels::dilate_backward_scratch(h, w) > scratch_size) {
-    scratch_size = kernels::dilate_backward_scratch(h, w);
+  if (kernels::dilate_backward_scratch(h, w, radius) > scratch_size) {
+    scratch_size = kernels::dilate_backward_scratch(h, w, radius);
   }
   const Workspace ws(api, workers, {3 * n, copies ? 3 * n : 0, scratch_size});
   const auto& k = kernels();

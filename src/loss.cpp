@@ -126,8 +126,8 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
   if (grad && kernels::edges_backward_scratch(w) > scratch) {
     scratch = kernels::edges_backward_scratch(w);
   }
-  if (grad && kernels::dilate_backward_scratch(h, w) > scratch) {
-    scratch = kernels::dilate_backward_scratch(h, w);
+  if (grad && kernels::dilate_backward_scratch(h, w, max_radius) > scratch) {
+    scratch = kernels::dilate_backward_scratch(h, w, max_radius);
   }
   // e_prev, d_prev, e_pred, d_pred; for the gradient gxq, gyq, argcol, argrow, g; NHWC copies.
   const int workers = worker_count(options.num_threads, items);

@@ -36,26 +36,88 @@ int main(int argc, char** argv) {
   lol::loss({}, shape, in, out);
 
   // Sprite frames (flat, with a few rectangles): the loss's vanish seeds are sparse, and go
-  // straight into the gradient at their arg-max (dilate_kernels.inl), in their own order.
-  std::vector<float> sprites_prev(n, -1.0f), sprites_pred(n, -1.0f), grad_sprites(n);
-  for (int64_t plane = 0; plane < b * c; ++plane) {
-    for (int64_t k = 0; k < 2; ++k) {
-      const int64_t top = (plane * 7 + k * 13) % (h - 8), left = (plane * 11 + k * 17) % (w - 10);
-      const float value = 0.25f * static_cast<float>(k + 1) + 0.1f * static_cast<float>(plane);
-      for (int64_t i = top; i < top + 6; ++i) {
-        for (int64_t j = left; j < left + 7; ++j) {
-          sprites_prev[(plane * h + i) * w + j] = value;
-          sprites_pred[(plane * h + i) * w + j + 2] = value;
+  // straight into the gradient at their arg-max (dilate_kernels.inl), in their own order. AVX-512
+  // lists them first, whose rows here end in a part of a vector (45) or do not (64).
+  std::vector<float> grad_sprites;
+  auto sprite_loss = [&](const lol::Shape& s, const std::vector<int32_t>& radii) {
+    const int64_t sh = s.height, sw = s.width, count = s.batch * s.channels * sh * sw;
+    std::vector<float> sprites_prev(count, -1.0f), sprites_pred(count, -1.0f), grad(count);
+    for (int64_t plane = 0; plane < s.batch * s.channels; ++plane) {
+      for (int64_t k = 0; k < 2; ++k) {
+        const int64_t top = (plane * 7 + k * 13) % (sh - 8);
+        const int64_t left = (plane * 11 + k * 17) % (sw - 10);
+        const float value = 0.25f * static_cast<float>(k + 1) + 0.1f * static_cast<float>(plane);
+        for (int64_t i = top; i < top + 6; ++i) {
+          for (int64_t j = left; j < left + 7; ++j) {
+            sprites_prev[(plane * sh + i) * sw + j] = value;
+            sprites_pred[(plane * sh + i) * sw + j + 2] = value;
+          }
         }
       }
     }
+    for (int64_t k = 0; k < count; ++k)
+      sprites_pred[k] += 0.01f * uniform(rng);
+    lol::LossInputs sprite_in;
+    sprite_in.pred = sprites_pred.data();
+    sprite_in.prev = sprites_prev.data();
+    sprite_in.radius = radii.data();
+    lol::LossOutputs sprite_out;
+    sprite_out.grad_pred = grad.data();
+    lol::loss({}, s, sprite_in, sprite_out);
+    grad_sprites.insert(grad_sprites.end(), grad.begin(), grad.end());
+  };
+  sprite_loss(shape, radius);
+  sprite_loss({3, 2, 40, 64, lol::Layout::nchw}, {2, 4, 9});
+  // Seeds dense in the first rows only (a band of stripes at the top of both frames, fainter in
+  // pred, so that its E is on the ramp and below the cone's saturation): AVX-512 stops listing
+  // there, counts the rest, finds the plane sparse and lists the rows after.
+  {
+    const lol::Shape s{2, 1, 32, 64, lol::Layout::nchw};
+    const int64_t plane = 32 * 64;
+    std::vector<float> band_prev(2 * plane, -1.0f), band_pred(2 * plane, -1.0f), grad(2 * plane);
+    for (int64_t k = 0; k < 2; ++k) {
+      for (int64_t i = 0; i < 4; ++i) {
+        for (int64_t j = 0; j < 64; ++j) {
+          const float stripe = (j + k) / 2 % 2 ? 0.8f : -0.8f;
+          band_prev[k * plane + i * 64 + j] = stripe;
+          band_pred[k * plane + i * 64 + j] = 0.3f * stripe;
+        }
+      }
+      for (int64_t i = 15; i < 22; ++i) {
+        for (int64_t j = 20; j < 31; ++j) {
+          band_prev[k * plane + i * 64 + j] = 0.5f;
+          band_pred[k * plane + i * 64 + j + 2] = 0.5f;
+        }
+      }
+    }
+    for (float& v : band_pred)
+      v += 0.01f * uniform(rng);
+    const std::vector<int32_t> radii = {4, 2};
+    lol::LossInputs band_in;
+    band_in.pred = band_pred.data();
+    band_in.prev = band_prev.data();
+    band_in.radius = radii.data();
+    lol::LossOutputs band_out;
+    band_out.grad_pred = grad.data();
+    lol::loss({}, s, band_in, band_out);
+    grad_sprites.insert(grad_sprites.end(), grad.begin(), grad.end());
   }
-  for (int64_t k = 0; k < n; ++k)
-    sprites_pred[k] += 0.01f * uniform(rng);
-  in.pred = sprites_pred.data();
-  in.prev = sprites_prev.data();
-  out.grad_pred = grad_sprites.data();
-  lol::loss({}, shape, in, out);
+  // Uniform frames in rows of whole vectors: seeds over the gather's limit at r = 3, and at
+  // r = 8 more than AVX-512's lists hold at once (they are added as they fill up).
+  {
+    const lol::Shape s{2, 1, 24, 64, lol::Layout::nchw};
+    const int64_t count = 2 * 24 * 64;
+    const std::vector<int32_t> radii = {8, 3};
+    lol::LossInputs dense_in;
+    dense_in.pred = pred.data();
+    dense_in.prev = prev.data();
+    dense_in.radius = radii.data();
+    std::vector<float> grad(count);
+    lol::LossOutputs dense_out;
+    dense_out.grad_pred = grad.data();
+    lol::loss({}, s, dense_in, dense_out);
+    grad_sprites.insert(grad_sprites.end(), grad.begin(), grad.end());
+  }
 
   // E and its backward at more widths, where AVX-512 keeps each row's intermediate vectors in
   // registers: a masked vector alone (1, 7, 15), whole vectors (16: one; 48: three single ones;

@@ -235,6 +235,11 @@ std::vector<Case> cases() {
   k = make_case({1, 3, 63, 65}, {3});
   k.threshold = 0.1f;
   all.push_back(k);
+  // Rows of whole AVX-512 vectors, where the vanish seeds are listed before they are added
+  // (dilate_kernels.inl): under the gather's limit at r = 1 and 4, and at r = 8, where the seeds
+  // always scatter.
+  all.push_back(make_case({3, 2, 24, 64}, {1, 4, 8}));
+  all.push_back(make_case({2, 1, 20, 32}, {2, 6}));
   k = make_case({2, 1, 1, 7}, {1, 2});
   all.push_back(k);
   k = make_case({2, 2, 1, 1}, {0, 3});

@@ -1168,13 +1168,12 @@ LOL_ALWAYS_INLINE void scatter_nonzero(const float* values, int64_t n, Target ta
 // its branches on each vector's lanes are unpredictable), and above 8 % at every r for the loss's
 // vanish seeds, which lie along prev's edges (benchmarks/performance_notes.md).
 constexpr int64_t kScatterTapsPerSeed = 45;
-// The same limit when the seeds go straight into an accumulated gradient (the loss's), which
-// costs less per seed than the two stages: (2r + 1) / 30. Measured on AVX2 (the loss, calls of
-// two builds interleaved, medians): on the loss's own seeds the direct scatter takes 0.92x at
-// r = 1 (8 % nonzero), 0.86-0.90x at r = 2, 0.91x at r = 4; on seeds at random pixels it loses
-// to the gather by 6-7 % at r = 1 with 15 % nonzero and at r = 2 with 24 %, and ties at r = 4
-// with 33 %.
-constexpr int64_t kDirectTapsPerSeed = 30;
+// kDirectTapsPerSeed (kernel_table.hpp) is the same limit when the seeds go straight into an
+// accumulated gradient (the loss's), which costs less per seed than the two stages. Measured on
+// AVX2 (the loss, calls of two builds interleaved, medians): on the loss's own seeds the direct
+// scatter takes 0.92x at r = 1 (8 % nonzero), 0.86-0.90x at r = 2, 0.91x at r = 4; on seeds at
+// random pixels it loses to the gather by 6-7 % at r = 1 with 15 % nonzero and at r = 2 with
+// 24 %, and ties at r = 4 with 33 %.
 inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius,
                          int64_t taps_per_seed = kScatterTapsPerSeed) noexcept {
   const int64_t allowed = (2 * radius + 1) * h * w / taps_per_seed;
@@ -1187,6 +1186,120 @@ inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius
   }
   return count < allowed;
 }
+
+#ifdef LOL_TARGET_AVX512
+// What accumulate_listed is summing: grad[last] holds `sum` too, stored after every add.
+struct ListedSum {
+  int64_t last = -1;
+  __m128 sum = _mm_setzero_ps();
+};
+
+// grad[row_starts[e] + argcol[sources[e]]] += values[e], e ascending in [0, count). A function of
+// its own, so that its loop keeps its state in registers.
+__attribute__((noinline)) void add_listed(const float* sources, const float* row_starts,
+                                          const float* values, int64_t count, const float* argcol,
+                                          float* grad, ListedSum& state) noexcept {
+  int64_t last = state.last;
+  __m128 sum = state.sum;
+  for (int64_t e = 0; e < count; ++e) {
+    const int64_t target = index_at(row_starts, e) + index_at(argcol, index_at(sources, e));
+    // The same target as the seed before: its sum is in the register. A branch, which the CPU
+    // resolves early (the lists are loaded ahead) and predicts well enough: a conditional move
+    // made every seed wait on the one before, 1.03x.
+    if (target != last) sum = _mm_load_ss(grad + target);
+    sum = _mm_add_ss(sum, _mm_load_ss(values + e));
+    _mm_store_ss(grad + target, sum);
+    last = target;
+  }
+  state.last = last;
+  state.sum = sum;
+}
+
+// The loss's direct scatter on AVX-512: grad[arg-max] += seed for the nonzero seeds in row-major
+// order, the same adds in the same order as scatter_nonzero's, so the same bits, in two steps.
+// First each vector's nonzero seeds are listed by compress: kw (the row of the seed's arg-max
+// times w), kw + j (its slot in argcol) and the value. Then they are added from the lists, a seed
+// whose arg-max is the one before (two in three on the loss's seeds at r = 4: neighbouring
+// windows share their maximum) to the sum in a register. scatter_nonzero branched on each
+// vector's lanes, and each seed loaded the pixel the one before had just stored; the loss at
+// (32, 3, 64, 64), r = 4, took 0.94x (benchmarks/performance_notes.md).
+// The listing also counts: with allowed <= h * w, false (and nothing written) when at least
+// `allowed` seeds are nonzero, the caller's limit for the gather. Otherwise the seeds scatter
+// whatever their count, and the lists are added whenever they fill up.
+// slots: 3 * capacity floats, capacity >= allowed + w + 16 when allowed <= h * w, else >= w + 16.
+inline bool accumulate_listed(const float* argcol, const float* argrow, const float* seed,
+                              int64_t h, int64_t w, int64_t allowed, float* grad, float* slots,
+                              int64_t capacity) noexcept {
+  float* sources = slots;                // kw + j: the seed's row-window arg-max in argcol
+  float* row_starts = slots + capacity;  // kw: where the arg-max's row starts in grad
+  float* values = slots + 2 * capacity;
+  const bool limited = allowed <= h * w;
+  int64_t listed = 0, counted = 0;
+  ListedSum state;
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i width = _mm512_set1_epi32(static_cast<int32_t>(w));
+  const int64_t tail = w % 16;
+  const auto tail_lanes = static_cast<__mmask16>((1u << tail) - 1);
+  auto list_row = [&](int64_t i) LOL_INLINE_LAMBDA {
+    const float* row_seeds = seed + i * w;
+    const float* arg_row = argrow + i * w;
+    auto list = [&](int64_t j, __mmask16 live) LOL_INLINE_LAMBDA {
+      const __m512 v = _mm512_maskz_loadu_ps(live, row_seeds + j);
+      const __mmask16 nonzero = _mm512_mask_cmpneq_ps_mask(live, v, _mm512_setzero_ps());
+      if (nonzero == 0) return;  // most vectors: the seeds lie near prev's edges
+      const __m512i kw = _mm512_mullo_epi32(_mm512_maskz_loadu_epi32(nonzero, arg_row + j), width);
+      const __m512i column = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(j)));
+      _mm512_storeu_si512(sources + listed,
+                          _mm512_maskz_compress_epi32(nonzero, _mm512_add_epi32(kw, column)));
+      _mm512_storeu_si512(row_starts + listed, _mm512_maskz_compress_epi32(nonzero, kw));
+      _mm512_storeu_ps(values + listed, _mm512_maskz_compress_ps(nonzero, v));
+      listed += __builtin_popcount(nonzero);
+    };
+    int64_t j = 0;
+    for (; j + 16 <= w; j += 16)
+      list(j, 0xffff);
+    if (tail) list(j, tail_lanes);
+  };
+  auto count_row = [&](int64_t i) LOL_INLINE_LAMBDA {
+    const float* row_seeds = seed + i * w;
+    int64_t j = 0;
+    for (; j + 16 <= w; j += 16)
+      counted += __builtin_popcount(
+          _mm512_cmpneq_ps_mask(_mm512_loadu_ps(row_seeds + j), _mm512_setzero_ps()));
+    if (tail) {
+      counted += __builtin_popcount(_mm512_mask_cmpneq_ps_mask(
+          tail_lanes, _mm512_maskz_loadu_ps(tail_lanes, row_seeds + j), _mm512_setzero_ps()));
+    }
+  };
+  if (!limited) {
+    for (int64_t i = 0; i < h; ++i) {
+      if (listed + w + 16 > capacity) {
+        add_listed(sources, row_starts, values, listed, argcol, grad, state);
+        listed = 0;
+      }
+      list_row(i);
+    }
+  } else {
+    // Rows are listed while the seeds look sparse: at twice the rate that reaches `allowed` they
+    // are only counted (dense seeds, the gather's, cost the lists' stores for nothing), and, if
+    // the plane turns out sparse after all, listed in a second pass. The decision is the count's.
+    int64_t i = 0;
+    for (; i < h && listed < allowed; ++i) {
+      if (i > 0 && listed * h > 2 * allowed * i) break;
+      list_row(i);
+    }
+    if (listed >= allowed) return false;
+    counted = listed;
+    for (int64_t k = i; k < h && counted < allowed; ++k)
+      count_row(k);
+    if (counted >= allowed) return false;
+    for (; i < h; ++i)
+      list_row(i);
+  }
+  add_listed(sources, row_starts, values, listed, argcol, grad, state);
+  return true;
+}
+#endif
 
 inline void dilate_backward_plane(const float* argcol, const float* argrow, const float* seed,
                                   int64_t h, int64_t w, int64_t radius, float* grad,
@@ -1201,13 +1314,27 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   float* sums = tg + h * w + 4 * (w + kPad);  // w: one row of routed sums
 
   const int64_t r = max_i64(rh, rv);  // r = 0 copies: no gather, nothing to count
+  bool listed_dense = false;
+#ifdef LOL_TARGET_AVX512
+  // The lists hold flat indices as int32 (kw + j < h * w).
+  if (accumulate && r > 0 && h * w <= INT32_MAX) {
+    const int64_t allowed =
+        r > kGatherMaxRadius ? h * w + 1 : (2 * r + 1) * h * w / kDirectTapsPerSeed;
+    if (accumulate_listed(argcol, argrow, seed, h, w, allowed, grad, scratch,
+                          dilate_backward_scratch(h, w, r) / 3)) {
+      return;
+    }
+    listed_dense = true;  // counted: at least `allowed` nonzero
+  }
+#endif
   // The seeds are counted only where the count decides something: up to kGatherMaxRadius, and
   // on the scalar target (which never gathers) only for the direct scatter.
   const bool count_seeds = r > 0 && r <= kGatherMaxRadius && (accumulate || kGatherAtAll);
   const bool sparse =
-      r > kGatherMaxRadius ||
-      (count_seeds &&
-       seeds_sparse(seed, h, w, r, accumulate ? kDirectTapsPerSeed : kScatterTapsPerSeed));
+      !listed_dense &&
+      (r > kGatherMaxRadius ||
+       (count_seeds &&
+        seeds_sparse(seed, h, w, r, accumulate ? kDirectTapsPerSeed : kScatterTapsPerSeed)));
   if (accumulate && sparse) {
     // Each nonzero seed straight into grad at its arg-max, the seeds in row-major order: no
     // partial sums to clear, fill and read back. Its own order of sums (documented in

@@ -104,6 +104,18 @@ inline constexpr int64_t kVanHerkRowPad = 16;
 // every radius (seeds_sparse() in dilate_kernels.inl).
 inline constexpr int64_t kGatherMaxRadius = 6;
 
+// The loss's vanish seeds go straight into its gradient, scattered, when fewer than
+// (2r + 1) / kDirectTapsPerSeed of a plane's pixels hold one (r <= kGatherMaxRadius; beyond,
+// always): the crossover against the gather (dilate_kernels.inl).
+inline constexpr int64_t kDirectTapsPerSeed = 30;
+// The most seeds the scatter lists at once: AVX-512 lists a plane's nonzero seeds (three slots
+// each) before it adds them, and up to kGatherMaxRadius it lists them all before it knows they are
+// sparse; the last row may run a row's width over, and a vector's store 16 slots beyond.
+inline int64_t listed_seeds_capacity(int64_t height, int64_t width, int64_t radius) {
+  const int64_t r = radius < kGatherMaxRadius ? radius : kGatherMaxRadius;
+  return (2 * r + 1) * height * width / kDirectTapsPerSeed + width + 16;
+}
+
 // Floats of scratch the kernels below need for a plane of width W (and height H for dilation).
 inline int64_t edges_scratch(int64_t width) {
   return 4 * (width + 2);
@@ -113,8 +125,11 @@ inline int64_t edges_backward_scratch(int64_t width) {
 }
 // Enough for dilate() and dilate_plane() at every radius up to `radius` (a batch's largest).
 int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius);
-inline int64_t dilate_backward_scratch(int64_t height, int64_t width) {
-  return height * width + 5 * width + 8 * kDirectMaxRadius;
+// Enough for dilate_backward() at every radius up to `radius`, accumulating or not.
+inline int64_t dilate_backward_scratch(int64_t height, int64_t width, int64_t radius) {
+  const int64_t stages = height * width + 5 * width + 8 * kDirectMaxRadius;
+  const int64_t lists = 3 * listed_seeds_capacity(height, width, radius);
+  return stages > lists ? stages : lists;
 }
 
 // Partial sums of one plane of the loss, before N, w_b, lambda.
