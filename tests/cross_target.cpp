@@ -35,13 +35,26 @@ int main(int argc, char** argv) {
   out.grad_pred = grad_loss.data();
   lol::loss({}, shape, in, out);
 
+  // The loss's gradient on frames that take each of the scatter's paths, one after another.
+  std::vector<float> grad_scatter;
+  auto append_gradient = [&](const lol::Shape& s, const float* frame_pred, const float* frame_prev,
+                             const std::vector<int32_t>& radii) {
+    std::vector<float> grad(s.batch * s.channels * s.height * s.width);
+    lol::LossInputs frames_in;
+    frames_in.pred = frame_pred;
+    frames_in.prev = frame_prev;
+    frames_in.radius = radii.data();
+    lol::LossOutputs frames_out;
+    frames_out.grad_pred = grad.data();
+    lol::loss({}, s, frames_in, frames_out);
+    grad_scatter.insert(grad_scatter.end(), grad.begin(), grad.end());
+  };
   // Sprite frames (flat, with a few rectangles): the loss's vanish seeds are sparse, and go
   // straight into the gradient at their arg-max (dilate_kernels.inl), in their own order. AVX-512
   // lists them first, whose rows here end in a part of a vector (45) or do not (64).
-  std::vector<float> grad_sprites;
   auto sprite_loss = [&](const lol::Shape& s, const std::vector<int32_t>& radii) {
     const int64_t sh = s.height, sw = s.width, count = s.batch * s.channels * sh * sw;
-    std::vector<float> sprites_prev(count, -1.0f), sprites_pred(count, -1.0f), grad(count);
+    std::vector<float> sprites_prev(count, -1.0f), sprites_pred(count, -1.0f);
     for (int64_t plane = 0; plane < s.batch * s.channels; ++plane) {
       for (int64_t k = 0; k < 2; ++k) {
         const int64_t top = (plane * 7 + k * 13) % (sh - 8);
@@ -57,67 +70,36 @@ int main(int argc, char** argv) {
     }
     for (int64_t k = 0; k < count; ++k)
       sprites_pred[k] += 0.01f * uniform(rng);
-    lol::LossInputs sprite_in;
-    sprite_in.pred = sprites_pred.data();
-    sprite_in.prev = sprites_prev.data();
-    sprite_in.radius = radii.data();
-    lol::LossOutputs sprite_out;
-    sprite_out.grad_pred = grad.data();
-    lol::loss({}, s, sprite_in, sprite_out);
-    grad_sprites.insert(grad_sprites.end(), grad.begin(), grad.end());
+    append_gradient(s, sprites_pred.data(), sprites_prev.data(), radii);
   };
   sprite_loss(shape, radius);
   sprite_loss({3, 2, 40, 64, lol::Layout::nchw}, {2, 4, 9});
   // Seeds dense in the first rows only (a band of stripes at the top of both frames, fainter in
   // pred, so that its E is on the ramp and below the cone's saturation): AVX-512 stops listing
   // there, counts the rest, finds the plane sparse and lists the rows after.
-  {
-    const lol::Shape s{2, 1, 32, 64, lol::Layout::nchw};
-    const int64_t plane = 32 * 64;
-    std::vector<float> band_prev(2 * plane, -1.0f), band_pred(2 * plane, -1.0f), grad(2 * plane);
-    for (int64_t k = 0; k < 2; ++k) {
-      for (int64_t i = 0; i < 4; ++i) {
-        for (int64_t j = 0; j < 64; ++j) {
-          const float stripe = (j + k) / 2 % 2 ? 0.8f : -0.8f;
-          band_prev[k * plane + i * 64 + j] = stripe;
-          band_pred[k * plane + i * 64 + j] = 0.3f * stripe;
-        }
-      }
-      for (int64_t i = 15; i < 22; ++i) {
-        for (int64_t j = 20; j < 31; ++j) {
-          band_prev[k * plane + i * 64 + j] = 0.5f;
-          band_pred[k * plane + i * 64 + j + 2] = 0.5f;
-        }
+  const int64_t band_plane = 32 * 64;
+  std::vector<float> band_prev(2 * band_plane, -1.0f), band_pred(2 * band_plane, -1.0f);
+  for (int64_t k = 0; k < 2; ++k) {
+    for (int64_t i = 0; i < 4; ++i) {
+      for (int64_t j = 0; j < 64; ++j) {
+        const float stripe = (j + k) / 2 % 2 ? 0.8f : -0.8f;
+        band_prev[k * band_plane + i * 64 + j] = stripe;
+        band_pred[k * band_plane + i * 64 + j] = 0.3f * stripe;
       }
     }
-    for (float& v : band_pred)
-      v += 0.01f * uniform(rng);
-    const std::vector<int32_t> radii = {4, 2};
-    lol::LossInputs band_in;
-    band_in.pred = band_pred.data();
-    band_in.prev = band_prev.data();
-    band_in.radius = radii.data();
-    lol::LossOutputs band_out;
-    band_out.grad_pred = grad.data();
-    lol::loss({}, s, band_in, band_out);
-    grad_sprites.insert(grad_sprites.end(), grad.begin(), grad.end());
+    for (int64_t i = 15; i < 22; ++i) {
+      for (int64_t j = 20; j < 31; ++j) {
+        band_prev[k * band_plane + i * 64 + j] = 0.5f;
+        band_pred[k * band_plane + i * 64 + j + 2] = 0.5f;
+      }
+    }
   }
+  for (float& v : band_pred)
+    v += 0.01f * uniform(rng);
+  append_gradient({2, 1, 32, 64, lol::Layout::nchw}, band_pred.data(), band_prev.data(), {4, 2});
   // Uniform frames in rows of whole vectors: seeds over the gather's limit at r = 3, and at
   // r = 8 more than AVX-512's lists hold at once (they are added as they fill up).
-  {
-    const lol::Shape s{2, 1, 24, 64, lol::Layout::nchw};
-    const int64_t count = 2 * 24 * 64;
-    const std::vector<int32_t> radii = {8, 3};
-    lol::LossInputs dense_in;
-    dense_in.pred = pred.data();
-    dense_in.prev = prev.data();
-    dense_in.radius = radii.data();
-    std::vector<float> grad(count);
-    lol::LossOutputs dense_out;
-    dense_out.grad_pred = grad.data();
-    lol::loss({}, s, dense_in, dense_out);
-    grad_sprites.insert(grad_sprites.end(), grad.begin(), grad.end());
-  }
+  append_gradient({2, 1, 24, 64, lol::Layout::nchw}, pred.data(), prev.data(), {8, 3});
 
   // E and its backward at more widths, where AVX-512 keeps each row's intermediate vectors in
   // registers: a masked vector alone (1, 7, 15), whole vectors (16: one; 48: three single ones;
@@ -143,7 +125,7 @@ int main(int argc, char** argv) {
   std::FILE* file = std::fopen(argv[1], "wb");
   if (file == nullptr) return 1;
   for (const auto* v :
-       {&e, &grad_edges, &dilated, &grad_dilate, &grad_loss, &grad_sprites, &more_widths}) {
+       {&e, &grad_edges, &dilated, &grad_dilate, &grad_loss, &grad_scatter, &more_widths}) {
     std::fwrite(v->data(), sizeof(float), v->size(), file);
   }
   std::printf("%s: wrote %s\n", lol::simd_target(), argv[1]);

@@ -1234,7 +1234,7 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
   float* row_starts = slots + capacity;  // kw: where the arg-max's row starts in grad
   float* values = slots + 2 * capacity;
   const bool limited = allowed <= h * w;
-  int64_t listed = 0, counted = 0;
+  int64_t listed = 0;
   ListedSum state;
   const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   const __m512i width = _mm512_set1_epi32(static_cast<int32_t>(w));
@@ -1262,14 +1262,15 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
   };
   auto count_row = [&](int64_t i) LOL_INLINE_LAMBDA {
     const float* row_seeds = seed + i * w;
-    int64_t j = 0;
+    int64_t found = 0, j = 0;
     for (; j + 16 <= w; j += 16)
-      counted += __builtin_popcount(
+      found += __builtin_popcount(
           _mm512_cmpneq_ps_mask(_mm512_loadu_ps(row_seeds + j), _mm512_setzero_ps()));
     if (tail) {
-      counted += __builtin_popcount(_mm512_mask_cmpneq_ps_mask(
+      found += __builtin_popcount(_mm512_mask_cmpneq_ps_mask(
           tail_lanes, _mm512_maskz_loadu_ps(tail_lanes, row_seeds + j), _mm512_setzero_ps()));
     }
+    return found;
   };
   if (!limited) {
     for (int64_t i = 0; i < h; ++i) {
@@ -1289,9 +1290,9 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
       list_row(i);
     }
     if (listed >= allowed) return false;
-    counted = listed;
+    int64_t counted = listed;
     for (int64_t k = i; k < h && counted < allowed; ++k)
-      count_row(k);
+      counted += count_row(k);
     if (counted >= allowed) return false;
     for (; i < h; ++i)
       list_row(i);
