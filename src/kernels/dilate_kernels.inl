@@ -1174,16 +1174,22 @@ constexpr int64_t kScatterTapsPerSeed = 45;
 // scatter takes 0.92x at r = 1 (8 % nonzero), 0.86-0.90x at r = 2, 0.91x at r = 4; on seeds at
 // random pixels it loses to the gather by 6-7 % at r = 1 with 15 % nonzero and at r = 2 with
 // 24 %, and ties at r = 4 with 33 %.
+// How many of row[0, w) are nonzero.
+LOL_ALWAYS_INLINE int64_t nonzero_in_row(const float* row, int64_t w) noexcept {
+  int64_t count = 0;
+  for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
+    using O = decltype(ops);
+    count += __builtin_popcount(O::nonzero_lanes(O::load(row + j)));
+  });
+  return count;
+}
+
 inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius,
                          int64_t taps_per_seed = kScatterTapsPerSeed) noexcept {
   const int64_t allowed = (2 * radius + 1) * h * w / taps_per_seed;
   int64_t count = 0;
-  for (int64_t i = 0; i < h && count < allowed; ++i) {
-    for_each_lane(w, [&](auto ops, int64_t j) LOL_INLINE_LAMBDA {
-      using O = decltype(ops);
-      count += __builtin_popcount(O::nonzero_lanes(O::load(seed + i * w + j)));
-    });
-  }
+  for (int64_t i = 0; i < h && count < allowed; ++i)
+    count += nonzero_in_row(seed + i * w, w);
   return count < allowed;
 }
 
@@ -1260,18 +1266,6 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
       list(j, 0xffff);
     if (tail) list(j, tail_lanes);
   };
-  auto count_row = [&](int64_t i) LOL_INLINE_LAMBDA {
-    const float* row_seeds = seed + i * w;
-    int64_t found = 0, j = 0;
-    for (; j + 16 <= w; j += 16)
-      found += __builtin_popcount(
-          _mm512_cmpneq_ps_mask(_mm512_loadu_ps(row_seeds + j), _mm512_setzero_ps()));
-    if (tail) {
-      found += __builtin_popcount(_mm512_mask_cmpneq_ps_mask(
-          tail_lanes, _mm512_maskz_loadu_ps(tail_lanes, row_seeds + j), _mm512_setzero_ps()));
-    }
-    return found;
-  };
   if (!limited) {
     for (int64_t i = 0; i < h; ++i) {
       if (listed + w + 16 > capacity) {
@@ -1292,7 +1286,7 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
     if (listed >= allowed) return false;
     int64_t counted = listed;
     for (int64_t k = i; k < h && counted < allowed; ++k)
-      counted += count_row(k);
+      counted += nonzero_in_row(seed + k * w, w);
     if (counted >= allowed) return false;
     for (; i < h; ++i)
       list_row(i);
