@@ -111,7 +111,7 @@ void dilate_backward(const char* api, const Shape& shape, const float* a, int32_
     const float* seed = planes.read(grad_out, item, copy + n);
     k.dilate(plane, h, w, radius, values, argcol, argrow, scratch);
     float* result = planes.target(grad_a, item, copy + 2 * n);
-    k.dilate_backward(argcol, argrow, seed, h, w, radius, result, false, scratch);
+    k.dilate_backward(argcol, argrow, seed, h, w, radius, result, false, scratch, nullptr);
     planes.write(result, grad_a, item);
   });
 }

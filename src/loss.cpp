@@ -169,11 +169,13 @@ float loss(const char* api, const Options& options, const Shape& shape, const Lo
     k.dilate(e_prev, h, w, r, d_prev, nullptr, nullptr, tmp);
     k.edges(params, pred, h, w, e_pred, grad ? gxq : nullptr, grad ? gyq : nullptr, tmp);
     k.dilate(e_pred, h, w, r, d_pred, grad ? argcol : nullptr, grad ? argrow : nullptr, tmp);
-    sums[item] = k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n, options.cone_sharpness,
-                              seed_floor(params, h, w, r), grad ? g : nullptr);
+    kernels::SeedListing listing{argrow, h, w, r, tmp};
+    sums[item] =
+        k.loss_terms(e_pred, e_prev, d_prev, d_pred, in.mask, n, options.cone_sharpness,
+                     seed_floor(params, h, w, r), grad ? g : nullptr, grad ? &listing : nullptr);
     if (!grad) return;
     // d_pred now holds the vanish term's dL/dDilate(E(pred)); g the emerge term's dL/dE(pred).
-    k.dilate_backward(argcol, argrow, d_pred, h, w, r, g, true, tmp);
+    k.dilate_backward(argcol, argrow, d_pred, h, w, r, g, true, tmp, &listing);
     grad_plane = planes.target(out.grad_pred, item, grad_copy);
     k.edges_backward(params, g, gxq, gyq, h, w, scale[b], grad_plane, tmp);
     planes.write(grad_plane, out.grad_pred, item);

@@ -1221,29 +1221,79 @@ __attribute__((noinline)) void add_listed(const float* sources, const float* row
   state.sum = sum;
 }
 
+// What the loss's direct scatter on AVX-512 (accumulate_listed) may list of a plane's seeds, from
+// the radius as dilate_backward_plane clips it. Up to kGatherMaxRadius the seeds are limited:
+// `allowed` of them, the gather's limit, mean a gather instead. Beyond, they always scatter and
+// the lists are added whenever they fill up.
+struct ListingLimits {
+  bool enabled;  // r > 0 and flat indices that fit the lists' int32
+  bool limited;  // allowed <= h * w
+  int64_t allowed;
+  int64_t capacity;  // slots per list
+};
+inline ListingLimits listing_limits(int64_t h, int64_t w, int64_t radius) noexcept {
+  const int64_t r = max_i64(min_i64(radius, w - 1), min_i64(radius, h - 1));
+  const int64_t allowed =
+      r > kGatherMaxRadius ? h * w + 1 : (2 * r + 1) * h * w / kDirectTapsPerSeed;
+  return {r > 0 && h * w <= INT32_MAX, allowed <= h * w, allowed,
+          dilate_backward_scratch(h, w, r) / 3};
+}
+
+// Whether a limited listing goes on to row i, with `listed` seeds listed from rows [0, i): while
+// the count is under `allowed` and under twice the rate that would reach it (dense seeds, the
+// gather's, would cost the lists' stores for nothing; such rows are only counted).
+LOL_ALWAYS_INLINE bool keep_listing(const ListingLimits& limits, int64_t listed, int64_t i,
+                                    int64_t h) noexcept {
+  return listed < limits.allowed && !(i > 0 && listed * h > 2 * limits.allowed * i);
+}
+
+// The three lists: for each nonzero seed kw + j (its row-window arg-max's slot in argcol), kw
+// (where that arg-max's row starts in grad, the row of the seed's column-window arg-max times w)
+// and the seed.
+struct SeedLists {
+  float* sources;
+  float* row_starts;
+  float* values;
+  int64_t listed;
+};
+inline SeedLists seed_lists(float* slots, const ListingLimits& limits, int64_t listed) noexcept {
+  return {slots, slots + limits.capacity, slots + 2 * limits.capacity, listed};
+}
+
+// Lists the lanes `nonzero` of v, the seeds at columns j .. j + 15 of a row whose argrow is
+// arg_row, by compress (no branch per lane).
+LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzero,
+                                    const float* arg_row, int64_t j, int64_t w) noexcept {
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i kw = _mm512_mullo_epi32(_mm512_maskz_loadu_epi32(nonzero, arg_row + j),
+                                        _mm512_set1_epi32(static_cast<int32_t>(w)));
+  const __m512i column = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(j)));
+  const int64_t at = lists.listed;
+  _mm512_storeu_si512(lists.sources + at,
+                      _mm512_maskz_compress_epi32(nonzero, _mm512_add_epi32(kw, column)));
+  _mm512_storeu_si512(lists.row_starts + at, _mm512_maskz_compress_epi32(nonzero, kw));
+  _mm512_storeu_ps(lists.values + at, _mm512_maskz_compress_ps(nonzero, v));
+  lists.listed = at + __builtin_popcount(nonzero);
+}
+
 // The loss's direct scatter on AVX-512: grad[arg-max] += seed for the nonzero seeds in row-major
 // order, the same adds in the same order as scatter_nonzero's, so the same bits, in two steps.
-// First each vector's nonzero seeds are listed by compress: kw (the row of the seed's arg-max
-// times w), kw + j (its slot in argcol) and the value. Then they are added from the lists, a seed
-// whose arg-max is the one before (two in three on the loss's seeds at r = 4: neighbouring
-// windows share their maximum) to the sum in a register. scatter_nonzero branched on each
-// vector's lanes, and each seed loaded the pixel the one before had just stored; the loss at
-// (32, 3, 64, 64), r = 4, took 0.94x (benchmarks/performance_notes.md).
-// The listing also counts: with allowed <= h * w, false (and nothing written) when at least
-// `allowed` seeds are nonzero, the caller's limit for the gather. Otherwise the seeds scatter
-// whatever their count, and the lists are added whenever they fill up.
-// slots: 3 * capacity floats, capacity >= allowed + w + 16 when allowed <= h * w, else >= w + 16.
+// First each vector's nonzero seeds are listed by compress (list_nonzero). Then they are added
+// from the lists, a seed whose arg-max is the one before (two in three on the loss's seeds at
+// r = 4: neighbouring windows share their maximum) to the sum in a register. scatter_nonzero
+// branched on each vector's lanes, and each seed loaded the pixel the one before had just stored;
+// the loss at (32, 3, 64, 64), r = 4, took 0.94x (benchmarks/performance_notes.md).
+// Rows [0, first_row) were listed already, `listed` seeds into the lists in slots (the loss's
+// terms list them as they make them, loss_kernels.inl), under the same rules.
+// The listing also counts: when limited, false (and nothing written) when at least `allowed`
+// seeds are nonzero, the caller's limit for the gather. Otherwise the seeds scatter whatever
+// their count.
+// slots: 3 * limits.capacity floats.
 inline bool accumulate_listed(const float* argcol, const float* argrow, const float* seed,
-                              int64_t h, int64_t w, int64_t allowed, float* grad, float* slots,
-                              int64_t capacity) noexcept {
-  float* sources = slots;                // kw + j: the seed's row-window arg-max in argcol
-  float* row_starts = slots + capacity;  // kw: where the arg-max's row starts in grad
-  float* values = slots + 2 * capacity;
-  const bool limited = allowed <= h * w;
-  int64_t listed = 0;
+                              int64_t h, int64_t w, const ListingLimits& limits, int64_t first_row,
+                              int64_t listed, float* grad, float* slots) noexcept {
+  SeedLists lists = seed_lists(slots, limits, listed);
   ListedSum state;
-  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i width = _mm512_set1_epi32(static_cast<int32_t>(w));
   const int64_t tail = w % 16;
   const auto tail_lanes = static_cast<__mmask16>((1u << tail) - 1);
   auto list_row = [&](int64_t i) LOL_INLINE_LAMBDA {
@@ -1253,52 +1303,47 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
       const __m512 v = _mm512_maskz_loadu_ps(live, row_seeds + j);
       const __mmask16 nonzero = _mm512_mask_cmpneq_ps_mask(live, v, _mm512_setzero_ps());
       if (nonzero == 0) return;  // most vectors: the seeds lie near prev's edges
-      const __m512i kw = _mm512_mullo_epi32(_mm512_maskz_loadu_epi32(nonzero, arg_row + j), width);
-      const __m512i column = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(j)));
-      _mm512_storeu_si512(sources + listed,
-                          _mm512_maskz_compress_epi32(nonzero, _mm512_add_epi32(kw, column)));
-      _mm512_storeu_si512(row_starts + listed, _mm512_maskz_compress_epi32(nonzero, kw));
-      _mm512_storeu_ps(values + listed, _mm512_maskz_compress_ps(nonzero, v));
-      listed += __builtin_popcount(nonzero);
+      list_nonzero(lists, v, nonzero, arg_row, j, w);
     };
     int64_t j = 0;
     for (; j + 16 <= w; j += 16)
       list(j, 0xffff);
     if (tail) list(j, tail_lanes);
   };
-  if (!limited) {
-    for (int64_t i = 0; i < h; ++i) {
-      if (listed + w + 16 > capacity) {
-        add_listed(sources, row_starts, values, listed, argcol, grad, state);
-        listed = 0;
+  auto add = [&] {
+    add_listed(lists.sources, lists.row_starts, lists.values, lists.listed, argcol, grad, state);
+  };
+  if (!limits.limited) {
+    for (int64_t i = first_row; i < h; ++i) {
+      if (lists.listed + w + 16 > limits.capacity) {
+        add();
+        lists.listed = 0;
       }
       list_row(i);
     }
   } else {
-    // Rows are listed while the seeds look sparse: at twice the rate that reaches `allowed` they
-    // are only counted (dense seeds, the gather's, cost the lists' stores for nothing), and, if
-    // the plane turns out sparse after all, listed in a second pass. The decision is the count's.
-    int64_t i = 0;
-    for (; i < h && listed < allowed; ++i) {
-      if (i > 0 && listed * h > 2 * allowed * i) break;
+    // If the plane turns out sparse after all, the rows only counted are listed in a second
+    // pass. The decision is the count's.
+    int64_t i = first_row;
+    for (; i < h && keep_listing(limits, lists.listed, i, h); ++i)
       list_row(i);
-    }
-    if (listed >= allowed) return false;
-    int64_t counted = listed;
-    for (int64_t k = i; k < h && counted < allowed; ++k)
+    if (lists.listed >= limits.allowed) return false;
+    int64_t counted = lists.listed;
+    for (int64_t k = i; k < h && counted < limits.allowed; ++k)
       counted += nonzero_in_row(seed + k * w, w);
-    if (counted >= allowed) return false;
+    if (counted >= limits.allowed) return false;
     for (; i < h; ++i)
       list_row(i);
   }
-  add_listed(sources, row_starts, values, listed, argcol, grad, state);
+  add();
   return true;
 }
 #endif
 
 inline void dilate_backward_plane(const float* argcol, const float* argrow, const float* seed,
                                   int64_t h, int64_t w, int64_t radius, float* grad,
-                                  bool accumulate, float* scratch) noexcept {
+                                  bool accumulate, float* scratch,
+                                  [[maybe_unused]] const SeedListing* listing) noexcept {
   const int64_t rh = min_i64(radius, w - 1);
   const int64_t rv = min_i64(radius, h - 1);
   float* tg = scratch;  // h * w
@@ -1311,12 +1356,13 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
   const int64_t r = max_i64(rh, rv);  // r = 0 copies: no gather, nothing to count
   bool listed_dense = false;
 #ifdef LOL_TARGET_AVX512
-  // The lists hold flat indices as int32 (kw + j < h * w).
-  if (accumulate && r > 0 && h * w <= INT32_MAX) {
-    const int64_t allowed =
-        r > kGatherMaxRadius ? h * w + 1 : (2 * r + 1) * h * w / kDirectTapsPerSeed;
-    if (accumulate_listed(argcol, argrow, seed, h, w, allowed, grad, scratch,
-                          dilate_backward_scratch(h, w, r) / 3)) {
+  const ListingLimits limits = listing_limits(h, w, radius);
+  if (accumulate && limits.enabled) {
+    // What the loss's terms listed already (none when listing is null): the same lists in the
+    // same scratch.
+    const int64_t first_row = listing ? listing->rows : 0;
+    const int64_t listed = listing ? listing->listed : 0;
+    if (accumulate_listed(argcol, argrow, seed, h, w, limits, first_row, listed, grad, scratch)) {
       return;
     }
     listed_dense = true;  // counted: at least `allowed` nonzero

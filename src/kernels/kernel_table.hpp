@@ -138,6 +138,19 @@ struct LossSums {
   double vanish = 0.0;
 };
 
+// The loss's nonzero vanish seeds, listed by loss_terms as it makes them, for dilate_backward to
+// add without reading the plane of seeds for them again: on AVX-512, on planes whose width is a
+// multiple of 16 (elsewhere loss_terms lists nothing and rows stays 0).
+struct SeedListing {
+  const float* argrow = nullptr;  // from dilate(): the row of each seed's column-window arg-max
+  int64_t height = 0;
+  int64_t width = 0;
+  int64_t radius = 0;
+  float* slots = nullptr;  // the scratch that dilate_backward is then given
+  int64_t rows = 0;        // out: the seeds of rows [0, rows) are listed
+  int64_t listed = 0;      // out: how many
+};
+
 struct KernelTable {
   const char* name;
 
@@ -163,19 +176,21 @@ struct KernelTable {
   // two-stage order (docs/loss.md), except when accumulating sparse seeds (fewer than
   // (2r + 1) / 30 nonzero, or any seeds beyond kGatherMaxRadius): then each nonzero seed is added
   // straight into grad at its arg-max, the seeds in row-major order. The choice depends on the
-  // seeds alone, so every target and thread count takes it alike.
+  // seeds alone, so every target and thread count takes it alike. listing (may be null; only
+  // with accumulate) is what loss_terms listed of these seeds, into this scratch.
   void (*dilate_backward)(const float* argcol, const float* argrow, const float* seed,
                           int64_t height, int64_t width, int64_t radius, float* grad,
-                          bool accumulate, float* scratch) noexcept;
+                          bool accumulate, float* scratch, const SeedListing* listing) noexcept;
 
   // The loss terms of one plane. Returns sum E_pred * M * (1 - P(d_prev)) and
   // sum E_prev * M * (1 - P(d_pred)). When g is not null: g = M * (1 - P(d_prev)) (dL/dE_pred of
   // the emerge term) and d_pred is overwritten with -E_prev * M * P'(d_pred) (dL/dDilate(E_pred)
   // of the vanish term), each seed raised to seed_floor (<= 0) if below it. mask may be null (all
-  // ones).
+  // ones). listing (may be null; only with g) is filled in for dilate_backward, count being its
+  // height times its width.
   LossSums (*loss_terms)(const float* e_pred, const float* e_prev, const float* d_prev,
                          float* d_pred, const float* mask, int64_t count, float kappa,
-                         float seed_floor, float* g) noexcept;
+                         float seed_floor, float* g, SeedListing* listing) noexcept;
 
   // The chessboard (L-infinity) distance from every pixel of an (h, w) plane to the nearest pixel
   // with e > 0, capped at cap < INT32_MAX (every pixel gets cap when there is none).
