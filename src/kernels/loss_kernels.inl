@@ -50,8 +50,8 @@ inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const
   // The listing's place: row, column; it stops at a row's start where accumulate_listed's rules
   // would stop listing (limited) or add the lists (full), and the backward goes on from there.
   const int64_t h = kList ? listing->height : 0, w = kList ? listing->width : 0;
-  const ListingLimits limits = listing_limits(h, w, kList ? listing->radius : 0);
-  SeedLists lists = seed_lists(kList ? listing->slots : nullptr, limits, 0);
+  const ListingLimits limits = kList ? listing_limits(h, w, listing->radius) : ListingLimits{};
+  SeedLists lists = kList ? seed_lists(listing->slots, limits, 0) : SeedLists{};
   int64_t row = 0, column = 0;
   bool listing_on = kList;
   auto list = [&](V::F seeds, int64_t p) LOL_INLINE_LAMBDA {
