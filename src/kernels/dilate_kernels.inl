@@ -1247,6 +1247,13 @@ LOL_ALWAYS_INLINE bool keep_listing(const ListingLimits& limits, int64_t listed,
   return listed < limits.allowed && !(i > 0 && listed * h > 2 * limits.allowed * i);
 }
 
+// Whether the lists have room for one more row's seeds (and a vector's store beyond them); when
+// not, an unlimited listing adds them (accumulate_listed) or hands on (the loss terms).
+LOL_ALWAYS_INLINE bool lists_take_a_row(const ListingLimits& limits, int64_t listed,
+                                        int64_t w) noexcept {
+  return listed + w + 16 <= limits.capacity;
+}
+
 // The three lists: for each nonzero seed kw + j (its row-window arg-max's slot in argcol), kw
 // (where that arg-max's row starts in grad, the row of the seed's column-window arg-max times w)
 // and the seed.
@@ -1315,7 +1322,7 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
   };
   if (!limits.limited) {
     for (int64_t i = first_row; i < h; ++i) {
-      if (lists.listed + w + 16 > limits.capacity) {
+      if (!lists_take_a_row(limits, lists.listed, w)) {
         add();
         lists.listed = 0;
       }

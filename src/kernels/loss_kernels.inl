@@ -63,7 +63,7 @@ inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const
     column = 0;
     ++row;
     listing_on = row < h && (limits.limited ? keep_listing(limits, lists.listed, row, h)
-                                            : lists.listed + w + 16 <= limits.capacity);
+                                            : lists_take_a_row(limits, lists.listed, w));
     if (!listing_on) listing->rows = row;
   };
 #else
