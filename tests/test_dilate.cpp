@@ -411,8 +411,10 @@ void ExpectBitwiseAtRadii(const Dims& d, Kind kind, uint32_t seed,
 
 // Planes of 2^17 pixels or more dilate without indices rolling, row by row (kRollingMinPixels in
 // src/kernels/kernel_table.hpp), at every radius whose passes are both direct (up to 2, and up
-// to 4 on planes 512 or more wide). The sweep's planes are smaller, so these have their own test:
-// forward and backward (which takes the indexed path) against the reference, bit for bit.
+// to 4 on planes 512 or more wide), and on AVX-512 at r = 1 only (kRollingMaxRadiusInRegisters:
+// from r = 2 the row pass in registers, then the direct column pass over the whole plane). The
+// sweep's planes are smaller, so these have their own test: forward and backward (which takes the
+// indexed path) against the reference, bit for bit.
 TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   const Dims planes[] = {{1, 1, 363, 363}, {1, 1, 130, 1031}, {2, 1, 257, 513}};
   for (const Dims& d : planes) {
@@ -441,12 +443,13 @@ TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
 }
 
 // Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 5
-// (kDirectMaxRadiusValuesHuge), and van Herk takes over from r = 6; with indices (the backward's
-// forward pass) the direct scans run up to r = 7, with unrolled windows of 15 taps.
+// (kDirectMaxRadiusValuesHuge; on AVX-512 r = 1 only, with the direct column pass up to r = 5),
+// and van Herk takes over from r = 6; with indices (the backward's forward pass) the direct scans
+// run up to r = 7, with unrolled windows of 15 taps.
 TEST(DilateRolling, HugePlanesMatchBruteForceBitwise) {
   const Dims d{1, 1, 1024, 1025};
   for (const Kind kind : {Kind::random, Kind::signed_zero})
-    ExpectBitwiseAtRadii(d, kind, 17 + static_cast<uint32_t>(kind), {5, 6, 7, 8});
+    ExpectBitwiseAtRadii(d, kind, 17 + static_cast<uint32_t>(kind), {1, 2, 5, 6, 7, 8});
 }
 
 // The loss's vanish seeds are zero away from prev's edges. Up to r = 6 the backward gathers,

@@ -1071,7 +1071,12 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   float* t = scratch;
   float* rows = t + h * w + h * kVanHerkRowPad;
   float* van_herk_buffers = rows + 6 * w + 2 * kDirectMaxRadius;
-  if (!want_index && rh >= 1 && rh <= direct_max && rv >= 1 && rv <= direct_max &&
+#ifdef LOL_TARGET_AVX512
+  const int64_t rolling_max = min_i64(direct_max, kRollingMaxRadiusInRegisters);
+#else
+  const int64_t rolling_max = direct_max;
+#endif
+  if (!want_index && rh >= 1 && rh <= rolling_max && rv >= 1 && rv <= rolling_max &&
       h * w >= kRollingMinPixels) {
     dilate_plane_rolling(a, h, w, rh, rv, out, t, w + kVanHerkRowPad, rows);
     return;

@@ -85,6 +85,15 @@ inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
 // order, min of 10: rolling's per-row dispatch makes a 64 x 64 plane 1.5x slower, 256 x 256 0.98x
 // at r = 1 and 1.16x at r = 2; 1024 x 1024 takes 0.74x at r = 1 and 0.80x at r = 2).
 inline constexpr int64_t kRollingMinPixels = int64_t{1} << 17;
+// On AVX-512, whose row pass runs in registers, only r = 1 rolls: from r = 2 the row pass in
+// registers and the direct column pass over a whole plane of row maxima win, although the plane
+// goes beyond L2 and back. On the Zen 5 machine, against rolling (lol_dilate of one plane, dlmopen
+// pairs, both orders, medians of 61-101 calls): at 1024 x 1024 0.89x at r = 2, 0.78x at r = 3,
+// 0.74x at r = 4 and 0.69x at r = 5; at 2048 x 512 and 4096 x 256 0.90-0.95x at r = 2 and
+// 0.83-0.89x at r = 3 to 5; at 512 x 512 0.93x at r = 2 and 0.80-0.85x at r = 3 and 4; at
+// 512 x 256 1.00x at r = 2 and 0.79-0.90x at r = 3 and 4. At r = 1 rolling stays ahead (1.24x
+// without it at 1024 x 1024).
+inline constexpr int64_t kRollingMaxRadiusInRegisters = 1;
 inline int64_t direct_max_radius(int64_t height, int64_t width, bool with_index) {
   const bool huge = width >= 512 && height * width >= kHugePlanePixels;
   if (with_index) return huge ? kDirectMaxRadiusIndexedHuge : kDirectMaxRadiusIndexed;
