@@ -97,6 +97,30 @@ int main(int argc, char** argv) {
   for (float& v : band_pred)
     v += 0.01f * uniform(rng);
   append_gradient({2, 1, 32, 64, lol::Layout::nchw}, band_pred.data(), band_prev.data(), {4, 2});
+  // Long runs of seeds with one arg-max: prev's rectangle has long straight edges, and pred only
+  // faint dots near them, so that every seed along an edge routes to the dot in its window, a run
+  // of up to 2r + 1 seeds (AVX-512 adds them in groups of up to four, across its 16-seed steps).
+  auto dots_loss = [&](const lol::Shape& s, const std::vector<int32_t>& radii) {
+    const int64_t sh = s.height, sw = s.width, count = s.batch * s.channels * sh * sw;
+    std::vector<float> dots_prev(count, -1.0f), dots_pred(count, -1.0f);
+    for (int64_t plane = 0; plane < s.batch * s.channels; ++plane) {
+      float* p = dots_prev.data() + plane * sh * sw;
+      float* q = dots_pred.data() + plane * sh * sw;
+      for (int64_t i = 6 + plane; i < sh - 6; ++i) {
+        for (int64_t j = 4; j < sw - 5 - plane; ++j)
+          p[i * sw + j] = 0.6f;
+      }
+      for (int64_t i = 3 + plane; i < sh; i += 11) {
+        for (int64_t j = 2 + 3 * plane; j < sw; j += 9 + plane)
+          q[i * sw + j] = -0.55f + 0.02f * static_cast<float>((i + j) % 5);
+      }
+    }
+    for (int64_t k = 0; k < count; ++k)
+      dots_pred[k] += 0.005f * uniform(rng);
+    append_gradient(s, dots_pred.data(), dots_prev.data(), radii);
+  };
+  dots_loss({3, 1, 40, 64, lol::Layout::nchw}, {3, 8, 12});
+  dots_loss({2, 1, 33, 45, lol::Layout::nchw}, {4, 9});
   // Uniform frames in rows of whole vectors: seeds over the gather's limit at r = 3, and at
   // r = 8 more than AVX-512's lists hold at once (they are added as they fill up).
   append_gradient({2, 1, 24, 64, lol::Layout::nchw}, pred.data(), prev.data(), {8, 3});

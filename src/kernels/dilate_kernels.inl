@@ -1199,31 +1199,59 @@ inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius
 }
 
 #ifdef LOL_TARGET_AVX512
-// What accumulate_listed is summing: grad[last] holds `sum` too, stored after every add.
-struct ListedSum {
-  int64_t last = -1;
-  __m128 sum = _mm_setzero_ps();
-};
-
-// grad[row_starts[e] + argcol[sources[e]]] += values[e], e ascending in [0, count). A function of
-// its own, so that its loop keeps its state in registers.
-__attribute__((noinline)) void add_listed(const float* sources, const float* row_starts,
-                                          const float* values, int64_t count, const float* argcol,
-                                          float* grad, ListedSum& state) noexcept {
-  int64_t last = state.last;
-  __m128 sum = state.sum;
-  for (int64_t e = 0; e < count; ++e) {
-    const int64_t target = index_at(row_starts, e) + index_at(argcol, index_at(sources, e));
-    // The same target as the seed before: its sum is in the register. A branch, which the CPU
-    // resolves early (the lists are loaded ahead) and predicts well enough: a conditional move
-    // made every seed wait on the one before, 1.03x.
-    if (target != last) sum = _mm_load_ss(grad + target);
-    sum = _mm_add_ss(sum, _mm_load_ss(values + e));
-    _mm_store_ss(grad + target, sum);
-    last = target;
+// grad[row_starts[e] + argcol[sources[e]]] += values[e], e ascending in [0, count): the same
+// additions in the same order as scatter_nonzero's, with no branch that depends on the seeds.
+// A branch on whether each seed's target is the one before's (two in three are: neighbouring
+// windows share their maximum) is learnt by the CPU when the same frames come again, as in a
+// benchmark that repeats one batch, and mispredicted on every change of run on new frames: the
+// loss took 1.10-1.12x on eight batches cycled against eight copies of one.
+// So the seeds are cut into groups of one to four consecutive seeds with one target, each group
+// inside an aligned block of four: first, sixteen seeds at a time, their targets (a gather of
+// argcol) and where each group starts; then each group is one load of its target, its seeds
+// added one after another (the lanes past its end are -0, which adds nothing to any sum, -0 and
+// +0 included), and one store. The next group of a run loads what its last one stored.
+// Overwrites sources with the groups' targets and row_starts with their starts.
+__attribute__((noinline)) void add_listed(float* sources, float* row_starts, const float* values,
+                                          int64_t count, const float* argcol,
+                                          float* grad) noexcept {
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  __m512i previous = _mm512_set1_epi32(-1);  // no target
+  int64_t groups = 0;
+  for (int64_t e = 0; e < count; e += 16) {
+    const int64_t n = min_i64(16, count - e);
+    const auto valid = static_cast<__mmask16>(n == 16 ? 0xffff : (1u << n) - 1);
+    const __m512i source = _mm512_maskz_loadu_epi32(valid, sources + e);
+    const __m512i row_start = _mm512_maskz_loadu_epi32(valid, row_starts + e);
+    const __m512i target = _mm512_add_epi32(
+        row_start, _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), valid, source, argcol, 4));
+    // A group starts where the target changes, and at every fourth seed.
+    const __m512i before = _mm512_alignr_epi32(target, previous, 15);
+    const auto starts =
+        static_cast<__mmask16>((_mm512_cmpneq_epi32_mask(target, before) | 0x1111) & valid);
+    // Into row_starts[groups, groups + 16): groups <= e, so no slot still to be read.
+    _mm512_storeu_si512(
+        row_starts + groups,
+        _mm512_maskz_compress_epi32(
+            starts, _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(e)))));
+    _mm512_storeu_si512(sources + groups, _mm512_maskz_compress_epi32(starts, target));
+    groups += __builtin_popcount(starts);
+    previous = target;
   }
-  state.last = last;
-  state.sum = sum;
+  const auto end = static_cast<int32_t>(count);
+  __builtin_memcpy(row_starts + groups, &end, sizeof end);
+  const __m512 minus_zero = _mm512_set1_ps(-0.0f);
+  for (int64_t g = 0; g < groups; ++g) {
+    const int32_t first = index_at(row_starts, g);
+    const int32_t length = index_at(row_starts, g + 1) - first;
+    float* to = grad + index_at(sources, g);
+    const __m128 v = _mm512_castps512_ps128(_mm512_mask_loadu_ps(
+        minus_zero, static_cast<__mmask16>((1u << length) - 1), values + first));
+    __m128 sum = _mm_add_ss(_mm_load_ss(to), v);
+    sum = _mm_add_ss(sum, _mm_movehdup_ps(v));
+    sum = _mm_add_ss(sum, _mm_movehl_ps(v, v));
+    sum = _mm_add_ss(sum, _mm_shuffle_ps(v, v, 3));
+    _mm_store_ss(to, sum);
+  }
 }
 
 // What the loss's direct scatter on AVX-512 (accumulate_listed) may list of a plane's seeds, from
@@ -1305,7 +1333,6 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
                               int64_t h, int64_t w, const ListingLimits& limits, int64_t first_row,
                               int64_t listed, float* grad, float* slots) noexcept {
   SeedLists lists = seed_lists(slots, limits, listed);
-  ListedSum state;
   const int64_t tail = w % 16;
   const auto tail_lanes = static_cast<__mmask16>((1u << tail) - 1);
   auto list_row = [&](int64_t i) LOL_INLINE_LAMBDA {
@@ -1323,7 +1350,7 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
     if (tail) list(j, tail_lanes);
   };
   auto add = [&] {
-    add_listed(lists.sources, lists.row_starts, lists.values, lists.listed, argcol, grad, state);
+    add_listed(lists.sources, lists.row_starts, lists.values, lists.listed, argcol, grad);
   };
   if (!limits.limited) {
     for (int64_t i = first_row; i < h; ++i) {
