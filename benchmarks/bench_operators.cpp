@@ -115,6 +115,41 @@ void BM_Loss(benchmark::State& state) {
   set_counters(state, s, with_grad ? 3 : 2);
 }
 
+// The loss with gradient at (32, 3, 64, 64) on new frames every call, as in training: before each
+// call (untimed) the next of eight batches of sprite frames is copied into the loss's inputs, so
+// that they are in cache, as a model's output and its conditioning frames are, but no branch
+// predictor has seen them. BM_Loss repeats one batch, whose branches a CPU can learn.
+void BM_LossNewFrames(benchmark::State& state) {
+  const lol::Shape& s = kShapes[0];
+  constexpr uint32_t kBatches = 8;
+  std::vector<std::vector<float>> prev_batches, pred_batches;
+  for (uint32_t k = 0; k < kBatches; ++k) {
+    prev_batches.push_back(lol_bench::sprite_frames(s, k + 1, 0));
+    pred_batches.push_back(lol_bench::sprite_frames(s, k + 1, 2));
+  }
+  std::vector<float> prev(prev_batches[0].size()), pred(prev.size()), grad(prev.size());
+  std::vector<int32_t> radius(static_cast<size_t>(s.batch), static_cast<int32_t>(state.range(0)));
+  lol::Options o;
+  o.num_threads = static_cast<int32_t>(state.range(1));
+  lol::LossInputs in;
+  in.pred = pred.data();
+  in.prev = prev.data();
+  in.radius = radius.data();
+  lol::LossOutputs out;
+  out.grad_pred = grad.data();
+  uint32_t call = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    prev = prev_batches[call % kBatches];
+    pred = pred_batches[call % kBatches];
+    ++call;
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(lol::loss(o, s, in, out));
+    benchmark::ClobberMemory();
+  }
+  set_counters(state, s, 3);
+}
+
 void atari_and_large(benchmark::internal::Benchmark* b, bool loss) {
   for (int threads : {1, 2}) {
     for (int r : {1, 2, 4, 8}) {
@@ -153,6 +188,10 @@ BENCHMARK(BM_DilateBackward)
 BENCHMARK(BM_Loss)
     ->ArgNames({"shape", "r", "threads", "grad"})
     ->Apply([](benchmark::internal::Benchmark* b) { atari_and_large(b, true); })
+    ->UseRealTime();
+BENCHMARK(BM_LossNewFrames)
+    ->ArgNames({"r", "threads"})
+    ->ArgsProduct({{1, 2, 4, 8}, {1, 2}})
     ->UseRealTime();
 
 }  // namespace

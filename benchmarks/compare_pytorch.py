@@ -120,8 +120,15 @@ def main():
     parser.add_argument("--json", help="also write the rows to this JSON file")
     args = parser.parse_args()
     shape = (32, 3, 64, 64)
-    prev = frames(shape, 0, 1)
-    pred0 = frames(shape, 2, 1)
+    # A trainer's every step brings new frames, just written by the model and the data loader.
+    # lol's scatter of the vanish seeds once branched on them, and the CPU learnt those branches
+    # when one batch came again and again (benchmarks/performance_notes.md): so before each call
+    # (untimed) the next of eight batches is copied into the inputs, in cache but new to the
+    # branch predictor. Timed on one batch repeated too, in the same rounds (the table's last
+    # column), as earlier stops timed it.
+    batches = [(frames(shape, 2, seed), frames(shape, 0, seed)) for seed in range(1, 9)]
+    pred0, prev = batches[0]
+    pred_in, prev_in = pred0.clone(), prev.clone()
     rows = []
     for threads in (1, 2):
         torch.set_num_threads(threads)
@@ -133,41 +140,58 @@ def main():
             # is timed is the loss's forward and backward. The harness of earlier stops cloned
             # pred0 instead, 1.57 MB copied inside the timed call; lol is also timed that way,
             # in the same rounds, for comparison with those figures.
-            def run_lol():
-                p = pred0.detach().requires_grad_(True)
-                lol.torch.locality_loss(p, prev, r, num_threads=threads).backward()
+            def new_frames(body):
+                calls = iter(range(10**9))
+
+                def go():
+                    body(pred_in.detach().requires_grad_(True), prev_in)
+
+                def setup():
+                    pred, prev_frames = batches[next(calls) % len(batches)]
+                    pred_in.copy_(pred)
+                    prev_in.copy_(prev_frames)
+                go.setup = setup
+                return go
+
+            def lol_loss(p, prev_frames):
+                lol.torch.locality_loss(p, prev_frames, r, num_threads=threads).backward()
+
+            def run_lol_repeated():
+                lol_loss(pred0.detach().requires_grad_(True), prev)
 
             def run_lol_cloned():
-                p = pred0.clone().requires_grad_(True)
-                lol.torch.locality_loss(p, prev, r, num_threads=threads).backward()
+                lol_loss(pred0.clone().requires_grad_(True), prev)
 
             def run_torch(edges, dilate):
-                def go():
-                    p = pred0.detach().requires_grad_(True)
-                    torch_loss(p, prev, r, edges, dilate).backward()
-                return go
+                return new_frames(lambda p, prev_frames: torch_loss(
+                    p, prev_frames, r, edges, dilate).backward())
 
             # Same numbers first.
             expect = float(lol.torch.locality_loss(pred0, prev, r))
             for edges, dilate in ((edges_careful, dilate_careful), (edges_literal, dilate_literal)):
                 got = float(torch_loss(pred0, prev, r, edges, dilate))
                 assert abs(got - expect) <= 1e-5 * abs(expect), (got, expect)
-            t_lol, t_careful, t_cloned = interleaved_medians_ms(
-                [run_lol, run_torch(edges_careful, dilate_careful), run_lol_cloned], args.repeats)
+            t_lol, t_careful, t_cloned, t_repeated = interleaved_medians_ms(
+                [new_frames(lol_loss), run_torch(edges_careful, dilate_careful), run_lol_cloned,
+                 run_lol_repeated], args.repeats)
             t_literal = median_ms(run_torch(edges_literal, dilate_literal), max(3, args.repeats // 3))
-            rows.append((threads, r, t_careful, t_literal, t_lol, stream, t_cloned))
+            rows.append((threads, r, t_careful, t_literal, t_lol, stream, t_cloned, t_repeated))
     radius_rows = compare_radius(args.repeats * 5)
     print("| threads | r | PyTorch careful (ms) | PyTorch literal (ms) | lol (ms) | careful / lol | "
-          "literal / lol | streaming bound (ms) | lol / bound | lol with pred.clone() (ms) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for threads, r, careful, literal, mine, stream, cloned in rows:
+          "literal / lol | streaming bound (ms) | lol / bound | lol with pred.clone() (ms) | "
+          "lol, one batch repeated (ms) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for threads, r, careful, literal, mine, stream, cloned, repeated in rows:
         print(f"| {threads} | {r} | {careful:.2f} | {literal:.2f} | {mine:.3f} | "
               f"{careful / mine:.1f}x | {literal / mine:.1f}x | {stream:.3f} | "
-              f"{mine / stream:.1f}x | {cloned:.3f} |")
+              f"{mine / stream:.1f}x | {cloned:.3f} | {repeated:.3f} |")
     print(f"\nbatch {shape}, loss value and gradient, medians of {args.repeats} runs (lol, the "
-          f"careful version and lol after a clone of pred interleaved, each timed on its second "
-          f"call in a row; the leaf made by detach, the clone's copy of 1.57 MB in the last "
-          f"column only, the way earlier stops timed it); lol {lol.version()} "
+          f"careful version, lol after a clone of pred and lol on one batch repeated interleaved, "
+          f"each timed on its second call in a row; before each call of lol and of the careful "
+          f"version, the next of eight batches copied into their inputs, untimed; the last two "
+          f"columns batch 0 every time; the leaf "
+          f"made by detach, the clone's copy of 1.57 MB in its column only, the way earlier "
+          f"stops timed it); lol {lol.version()} "
           f"({lol.simd_target()}), torch {torch.__version__}, OMP_WAIT_POLICY="
           f"{os.environ.get('OMP_WAIT_POLICY', '(unset)')}")
     print("\n| transition | PyTorch edges + OpenCV distance transform (ms) | lol.light_cone_radius "
@@ -180,8 +204,8 @@ def main():
         import json
         with open(args.json, "w") as f:
             json.dump({"loss": [dict(threads=t, r=r, careful_ms=c, literal_ms=l, lol_ms=m,
-                                     stream_ms=s, lol_cloned_ms=k)
-                                for t, r, c, l, m, s, k in rows],
+                                     stream_ms=s, lol_cloned_ms=k, lol_repeated_ms=q)
+                                for t, r, c, l, m, s, k, q in rows],
                        "radius": [dict(size=z, torch_opencv_ms=a, lol_ms=b)
                                   for z, a, b in radius_rows]}, f, indent=1)
 

@@ -66,17 +66,23 @@ def main(directory, output):
     t1 = next(row for row in torch_rows if row["threads"] == 1 and row["r"] == 4)
 
     def cloned(row):
-        # The harness before this field: a copy of pred inside each timed call.
-        if "lol_cloned_ms" not in row:
-            return ""
-        return (f"; with a clone of pred in each timed call, as earlier stops timed it: "
-                f"{row['lol_cloned_ms']:.2f} ms, {row['careful_ms'] / row['lol_cloned_ms']:.1f}x")
+        # The harness before these fields: one batch every call, a copy of pred inside each.
+        text = ""
+        if "lol_repeated_ms" in row:
+            text += (f"; on one batch repeated, as earlier stops timed it: "
+                     f"{row['lol_repeated_ms']:.2f} ms, "
+                     f"{row['careful_ms'] / row['lol_repeated_ms']:.1f}x")
+        if "lol_cloned_ms" in row:
+            text += (f"; with a clone of pred in each timed call too: "
+                     f"{row['lol_cloned_ms']:.2f} ms, {row['careful_ms'] / row['lol_cloned_ms']:.1f}x")
+        return text
     lol_r4 = ms(loss(best, 0, 4, 1, 1))
     # Both timed in the same process: PyTorch and lol through the Python binding.
     ratio = t1["careful_ms"] / t1["lol_ms"]
     goal("loss + gradient (32, 3, 64, 64), r = 4, 1 thread: >= 40x the careful PyTorch version",
          f"{t1['careful_ms']:.1f} ms / {t1['lol_ms']:.2f} ms = {ratio:.1f}x (lol through the "
-         f"Python binding, same process; the C++ suite: {lol_r4:.2f} ms{cloned(t1)})",
+         f"Python binding, same process, new frames every call; the C++ suite: "
+         f"{lol_r4:.2f} ms{cloned(t1)})",
          ratio >= 40)
 
     label = "... within 10x of the streaming bound (c = a + b over the same bytes)"
@@ -144,15 +150,17 @@ def main(directory, output):
     md.append(open(os.path.join(directory, "pytorch.md")).read())
 
     md.append("## lol's suite by SIMD target (loss with gradient, (32, 3, 64, 64), 1 thread)\n")
-    md.append("| target | r = 1 | r = 2 | r = 4 | r = 8 |\n|---|---|---|---|---|")
+    md.append("| target | frames | r = 1 | r = 2 | r = 4 | r = 8 |\n|---|---|---|---|---|---|")
     for t in targets:
-        cells = []
-        for r in (1, 2, 4, 8):
-            b = loss(t, 0, r, 1, 1)
-            cells.append(f"{ms(b):.2f} ms" if b else "-")
         label = next((b.get("label") for b in suites[t].values() if b.get("label")), t)
-        md.append(f"| {t}{'' if label == t else f' (ran as {label})'} | " + " | ".join(cells) + " |")
-    md.append("")
+        name = f"{t}{'' if label == t else f' (ran as {label})'}"
+        for frames, row in (("one batch", lambda r: loss(t, 0, r, 1, 1)),
+                            ("new every call", lambda r: suites[t].get(
+                                f"BM_LossNewFrames/r:{r}/threads:1/real_time"))):
+            cells = [f"{ms(row(r)):.2f} ms" if row(r) else "-" for r in (1, 2, 4, 8)]
+            md.append(f"| {name} | {frames} | " + " | ".join(cells) + " |")
+    md.append("\nBM_Loss repeats one batch; BM_LossNewFrames takes eight batches in turn, as a "
+              "trainer brings new frames every step.\n")
 
     if pairs:
         md.append("## Ratios timed in pairs (lol_bench_pairs)\n")
