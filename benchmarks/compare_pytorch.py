@@ -136,7 +136,7 @@ def main():
         a, b2, c = prev.numpy().copy(), pred0.numpy().copy(), np.empty_like(prev.numpy())
         stream = median_ms(lambda: np.add(a, b2, out=c), args.repeats * 4)
         for r in (1, 2, 4, 8):
-            # Each call's prediction is a fresh leaf on pred0's storage (detach, no copy): what
+            # Each call's prediction is a fresh leaf on its input's storage (detach, no copy): what
             # is timed is the loss's forward and backward. The harness of earlier stops cloned
             # pred0 instead, 1.57 MB copied inside the timed call; lol is also timed that way,
             # in the same rounds, for comparison with those figures.
