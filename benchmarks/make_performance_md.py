@@ -159,8 +159,9 @@ def main(directory, output):
                                 f"BM_LossNewFrames/r:{r}/threads:1/real_time"))):
             cells = [f"{ms(row(r)):.2f} ms" if row(r) else "-" for r in (1, 2, 4, 8)]
             md.append(f"| {name} | {frames} | " + " | ".join(cells) + " |")
-    md.append("\nBM_Loss repeats one batch; BM_LossNewFrames takes eight batches in turn, as a "
-              "trainer brings new frames every step.\n")
+    md.append("\nBM_Loss repeats one batch; BM_LossNewFrames copies the next of eight batches "
+              "into its inputs before each call (untimed), as a trainer brings new frames every "
+              "step: in cache, but new to the CPU's branch predictor.\n")
 
     if pairs:
         md.append("## Ratios timed in pairs (lol_bench_pairs)\n")
