@@ -1198,6 +1198,7 @@ inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius
   return count < allowed;
 }
 
+#if defined(LOL_TARGET_AVX512) || defined(LOL_TARGET_AVX2)
 #ifdef LOL_TARGET_AVX512
 // grad[row_starts[e] + argcol[sources[e]]] += values[e], e ascending in [0, count): the same
 // additions in the same order as scatter_nonzero's, with no branch that depends on the seeds.
@@ -1253,11 +1254,89 @@ __attribute__((noinline)) void add_listed(float* sources, float* row_starts, con
     _mm_store_ss(to, sum);
   }
 }
+#else  // AVX2: vectors of 8 floats, and no compress instruction
+// For each 8-bit mask, the lanes it holds in order (the rest 0), and how many: compress by a
+// permute, and a count without the popcnt instruction, which -mavx2 does not give.
+struct CompressTable {
+  alignas(32) int32_t lanes[256][8];
+  uint8_t count[256];
+};
+constexpr CompressTable make_compress_table() {
+  CompressTable t{};
+  for (int m = 0; m < 256; ++m) {
+    int k = 0;
+    for (int l = 0; l < 8; ++l) {
+      if (m >> l & 1) t.lanes[m][k++] = l;
+    }
+    t.count[m] = static_cast<uint8_t>(k);
+  }
+  return t;
+}
+inline constexpr CompressTable kCompress = make_compress_table();
 
-// What the loss's direct scatter on AVX-512 (accumulate_listed) may list of a plane's seeds, from
-// the radius as dilate_backward_plane clips it. Up to kGatherMaxRadius the seeds are limited:
-// `allowed` of them, the gather's limit, mean a gather instead. Beyond, they always scatter and
-// the lists are added whenever they fill up.
+LOL_ALWAYS_INLINE __m256i lanes_below(int64_t n) noexcept {
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int32_t>(n)),
+                            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+}
+LOL_ALWAYS_INLINE __m256i compress_order(int mask) noexcept {
+  return _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.lanes[mask]));
+}
+
+// AVX-512's add_listed (above) on 8-float vectors: the same groups, the same bits.
+__attribute__((noinline)) void add_listed(float* sources, float* row_starts, const float* values,
+                                          int64_t count, const float* argcol,
+                                          float* grad) noexcept {
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i rotate = _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6);
+  __m256i last = _mm256_set1_epi32(-1);  // the last target so far, in every lane
+  int64_t groups = 0;
+  for (int64_t e = 0; e < count; e += 8) {
+    const __m256i valid = lanes_below(min_i64(8, count - e));
+    const __m256i source = _mm256_maskload_epi32(reinterpret_cast<const int*>(sources + e), valid);
+    const __m256i row_start =
+        _mm256_maskload_epi32(reinterpret_cast<const int*>(row_starts + e), valid);
+    const __m256i target = _mm256_add_epi32(
+        row_start,
+        _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(argcol),
+                                    source, valid, 4));
+    const __m256i before =
+        _mm256_blend_epi32(_mm256_permutevar8x32_epi32(target, rotate), last, 0x01);
+    const int same = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(target, before)));
+    const int starts = ((~same & 0xff) | 0x11) & _mm256_movemask_ps(_mm256_castsi256_ps(valid));
+    const __m256i order = compress_order(starts);
+    _mm256_storeu_si256(
+        reinterpret_cast<__m256i*>(row_starts + groups),
+        _mm256_permutevar8x32_epi32(
+            _mm256_add_epi32(lane, _mm256_set1_epi32(static_cast<int32_t>(e))), order));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(sources + groups),
+                        _mm256_permutevar8x32_epi32(target, order));
+    groups += kCompress.count[starts];
+    last = _mm256_permutevar8x32_epi32(target, _mm256_set1_epi32(7));
+  }
+  const auto end = static_cast<int32_t>(count);
+  __builtin_memcpy(row_starts + groups, &end, sizeof end);
+  const __m128 minus_zero = _mm_set1_ps(-0.0f);
+  const __m128i lane4 = _mm_setr_epi32(0, 1, 2, 3);
+  for (int64_t g = 0; g < groups; ++g) {
+    const int32_t first = index_at(row_starts, g);
+    const __m128i in_group =
+        _mm_cmpgt_epi32(_mm_set1_epi32(index_at(row_starts, g + 1) - first), lane4);
+    float* to = grad + index_at(sources, g);
+    const __m128 v = _mm_blendv_ps(minus_zero, _mm_maskload_ps(values + first, in_group),
+                                   _mm_castsi128_ps(in_group));
+    __m128 sum = _mm_add_ss(_mm_load_ss(to), v);
+    sum = _mm_add_ss(sum, _mm_movehdup_ps(v));
+    sum = _mm_add_ss(sum, _mm_movehl_ps(v, v));
+    sum = _mm_add_ss(sum, _mm_shuffle_ps(v, v, 3));
+    _mm_store_ss(to, sum);
+  }
+}
+#endif
+
+// What the loss's direct scatter on AVX-512 and AVX2 (accumulate_listed) may list of a plane's
+// seeds, from the radius as dilate_backward_plane clips it. Up to kGatherMaxRadius the seeds are
+// limited: `allowed` of them, the gather's limit, mean a gather instead. Beyond, they always
+// scatter and the lists are added whenever they fill up.
 struct ListingLimits {
   bool enabled;  // r > 0 and flat indices that fit the lists' int32
   bool limited;  // allowed <= h * w
@@ -1300,6 +1379,7 @@ inline SeedLists seed_lists(float* slots, const ListingLimits& limits, int64_t l
   return {slots, slots + limits.capacity, slots + 2 * limits.capacity, listed};
 }
 
+#ifdef LOL_TARGET_AVX512
 // Lists the lanes `nonzero` of v, the seeds at columns j .. j + 15 of a row whose argrow is
 // arg_row, by compress (no branch per lane).
 LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzero,
@@ -1315,14 +1395,33 @@ LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzer
   _mm512_storeu_ps(lists.values + at, _mm512_maskz_compress_ps(nonzero, v));
   lists.listed = at + __builtin_popcount(nonzero);
 }
+#else
+// The same on AVX2: the seeds at columns j .. j + 7, `live` the lanes inside the row.
+LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m256 v, int nonzero, const float* arg_row,
+                                    int64_t j, int64_t w, __m256i live) noexcept {
+  const __m256i order = compress_order(nonzero);
+  const __m256i kw =
+      _mm256_mullo_epi32(_mm256_maskload_epi32(reinterpret_cast<const int*>(arg_row + j), live),
+                         _mm256_set1_epi32(static_cast<int32_t>(w)));
+  const __m256i column = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                                          _mm256_set1_epi32(static_cast<int32_t>(j)));
+  const int64_t at = lists.listed;
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(lists.sources + at),
+                      _mm256_permutevar8x32_epi32(_mm256_add_epi32(kw, column), order));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(lists.row_starts + at),
+                      _mm256_permutevar8x32_epi32(kw, order));
+  _mm256_storeu_ps(lists.values + at, _mm256_permutevar8x32_ps(v, order));
+  lists.listed = at + kCompress.count[nonzero];
+}
+#endif
 
-// The loss's direct scatter on AVX-512: grad[arg-max] += seed for the nonzero seeds in row-major
-// order, the same adds in the same order as scatter_nonzero's, so the same bits, in two steps.
-// First each vector's nonzero seeds are listed by compress (list_nonzero). Then they are added
-// from the lists, a seed whose arg-max is the one before (two in three on the loss's seeds at
-// r = 4: neighbouring windows share their maximum) to the sum in a register. scatter_nonzero
-// branched on each vector's lanes, and each seed loaded the pixel the one before had just stored;
-// the loss at (32, 3, 64, 64), r = 4, took 0.94x (benchmarks/performance_notes.md).
+// The loss's direct scatter on AVX-512 and AVX2: grad[arg-max] += seed for the nonzero seeds in
+// row-major order, the same adds in the same order as scatter_nonzero's, so the same bits, in two
+// steps. First each vector's nonzero seeds are listed by compress (list_nonzero; on AVX2 a
+// permute from a table). Then they are added from the lists in groups of seeds with one arg-max
+// (add_listed). scatter_nonzero branches on each vector's lanes, and each seed loads the pixel the
+// one before has just stored: the lists took the loss at (32, 3, 64, 64), r = 4, to 0.94x on
+// AVX-512, and on AVX2 to 0.95-0.98x on new frames (benchmarks/performance_notes.md).
 // Rows [0, first_row) were listed already, `listed` seeds into the lists in slots (the loss's
 // terms list them as they make them, loss_kernels.inl), under the same rules.
 // The listing also counts: when limited, false (and nothing written) when at least `allowed`
@@ -1333,6 +1432,7 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
                               int64_t h, int64_t w, const ListingLimits& limits, int64_t first_row,
                               int64_t listed, float* grad, float* slots) noexcept {
   SeedLists lists = seed_lists(slots, limits, listed);
+#ifdef LOL_TARGET_AVX512
   const int64_t tail = w % 16;
   const auto tail_lanes = static_cast<__mmask16>((1u << tail) - 1);
   auto list_row = [&](int64_t i) LOL_INLINE_LAMBDA {
@@ -1349,6 +1449,25 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
       list(j, 0xffff);
     if (tail) list(j, tail_lanes);
   };
+#else
+  const int64_t tail = w % 8;
+  auto list_row = [&](int64_t i) LOL_INLINE_LAMBDA {
+    const float* row_seeds = seed + i * w;
+    const float* arg_row = argrow + i * w;
+    auto list = [&](int64_t j, __m256i live) LOL_INLINE_LAMBDA {
+      const __m256 v = _mm256_maskload_ps(row_seeds + j, live);
+      // Unordered: NaN counts as nonzero, as on AVX-512.
+      const int nonzero = _mm256_movemask_ps(_mm256_and_ps(
+          _mm256_cmp_ps(v, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_castsi256_ps(live)));
+      if (nonzero == 0) return;  // most vectors: the seeds lie near prev's edges
+      list_nonzero(lists, v, nonzero, arg_row, j, w, live);
+    };
+    int64_t j = 0;
+    for (; j + 8 <= w; j += 8)
+      list(j, _mm256_set1_epi32(-1));
+    if (tail) list(j, lanes_below(tail));
+  };
+#endif
   auto add = [&] {
     add_listed(lists.sources, lists.row_starts, lists.values, lists.listed, argcol, grad);
   };
@@ -1394,7 +1513,7 @@ inline void dilate_backward_plane(const float* argcol, const float* argrow, cons
 
   const int64_t r = max_i64(rh, rv);  // r = 0 copies: no gather, nothing to count
   bool listed_dense = false;
-#ifdef LOL_TARGET_AVX512
+#if defined(LOL_TARGET_AVX512) || defined(LOL_TARGET_AVX2)
   const ListingLimits limits = listing_limits(h, w, radius);
   if (accumulate && limits.enabled) {
     // What the loss's terms listed already (none when listing is null): the same lists in the
