@@ -1199,6 +1199,28 @@ inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius
 }
 
 #if defined(LOL_TARGET_AVX512) || defined(LOL_TARGET_AVX2)
+// The second step of add_listed (both targets): group g holds the seeds values[starts[g],
+// starts[g + 1]) (one to four), all with the target targets[g]; each is one load, its seeds added
+// one after another (the lanes past its end are -0, which adds nothing to any sum, -0 and +0
+// included), and one store. A run's next group loads what its last one stored.
+LOL_ALWAYS_INLINE void add_groups(const float* targets, const float* starts, const float* values,
+                                  int64_t groups, float* grad) noexcept {
+  const __m128 minus_zero = _mm_set1_ps(-0.0f);
+  const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+  for (int64_t g = 0; g < groups; ++g) {
+    const int32_t first = index_at(starts, g);
+    const __m128i in_group = _mm_cmpgt_epi32(_mm_set1_epi32(index_at(starts, g + 1) - first), lane);
+    float* to = grad + index_at(targets, g);
+    const __m128 v = _mm_blendv_ps(minus_zero, _mm_maskload_ps(values + first, in_group),
+                                   _mm_castsi128_ps(in_group));
+    __m128 sum = _mm_add_ss(_mm_load_ss(to), v);
+    sum = _mm_add_ss(sum, _mm_movehdup_ps(v));
+    sum = _mm_add_ss(sum, _mm_movehl_ps(v, v));
+    sum = _mm_add_ss(sum, _mm_shuffle_ps(v, v, 3));
+    _mm_store_ss(to, sum);
+  }
+}
+
 #ifdef LOL_TARGET_AVX512
 // grad[row_starts[e] + argcol[sources[e]]] += values[e], e ascending in [0, count): the same
 // additions in the same order as scatter_nonzero's, with no branch that depends on the seeds.
@@ -1208,9 +1230,7 @@ inline bool seeds_sparse(const float* seed, int64_t h, int64_t w, int64_t radius
 // loss took 1.10-1.12x on eight batches cycled against eight copies of one.
 // So the seeds are cut into groups of one to four consecutive seeds with one target, each group
 // inside an aligned block of four: first, sixteen seeds at a time, their targets (a gather of
-// argcol) and where each group starts; then each group is one load of its target, its seeds
-// added one after another (the lanes past its end are -0, which adds nothing to any sum, -0 and
-// +0 included), and one store. The next group of a run loads what its last one stored.
+// argcol) and where each group starts; then the groups are added (add_groups).
 // Overwrites sources with the groups' targets and row_starts with their starts.
 __attribute__((noinline)) void add_listed(float* sources, float* row_starts, const float* values,
                                           int64_t count, const float* argcol,
@@ -1240,19 +1260,7 @@ __attribute__((noinline)) void add_listed(float* sources, float* row_starts, con
   }
   const auto end = static_cast<int32_t>(count);
   __builtin_memcpy(row_starts + groups, &end, sizeof end);
-  const __m512 minus_zero = _mm512_set1_ps(-0.0f);
-  for (int64_t g = 0; g < groups; ++g) {
-    const int32_t first = index_at(row_starts, g);
-    const int32_t length = index_at(row_starts, g + 1) - first;
-    float* to = grad + index_at(sources, g);
-    const __m128 v = _mm512_castps512_ps128(_mm512_mask_loadu_ps(
-        minus_zero, static_cast<__mmask16>((1u << length) - 1), values + first));
-    __m128 sum = _mm_add_ss(_mm_load_ss(to), v);
-    sum = _mm_add_ss(sum, _mm_movehdup_ps(v));
-    sum = _mm_add_ss(sum, _mm_movehl_ps(v, v));
-    sum = _mm_add_ss(sum, _mm_shuffle_ps(v, v, 3));
-    _mm_store_ss(to, sum);
-  }
+  add_groups(sources, row_starts, values, groups, grad);
 }
 #else  // AVX2: vectors of 8 floats, and no compress instruction
 // For each 8-bit mask, the lanes it holds in order (the rest 0), and how many: compress by a
@@ -1315,21 +1323,7 @@ __attribute__((noinline)) void add_listed(float* sources, float* row_starts, con
   }
   const auto end = static_cast<int32_t>(count);
   __builtin_memcpy(row_starts + groups, &end, sizeof end);
-  const __m128 minus_zero = _mm_set1_ps(-0.0f);
-  const __m128i lane4 = _mm_setr_epi32(0, 1, 2, 3);
-  for (int64_t g = 0; g < groups; ++g) {
-    const int32_t first = index_at(row_starts, g);
-    const __m128i in_group =
-        _mm_cmpgt_epi32(_mm_set1_epi32(index_at(row_starts, g + 1) - first), lane4);
-    float* to = grad + index_at(sources, g);
-    const __m128 v = _mm_blendv_ps(minus_zero, _mm_maskload_ps(values + first, in_group),
-                                   _mm_castsi128_ps(in_group));
-    __m128 sum = _mm_add_ss(_mm_load_ss(to), v);
-    sum = _mm_add_ss(sum, _mm_movehdup_ps(v));
-    sum = _mm_add_ss(sum, _mm_movehl_ps(v, v));
-    sum = _mm_add_ss(sum, _mm_shuffle_ps(v, v, 3));
-    _mm_store_ss(to, sum);
-  }
+  add_groups(sources, row_starts, values, groups, grad);
 }
 #endif
 
