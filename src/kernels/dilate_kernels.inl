@@ -511,6 +511,29 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
         ring[r] = ring[r + 1];
       ring[kRing - 1] = made;
     };
+    // The same step inside the row, where vector t - 1 is whole: m_4 of t - 2 straight from four
+    // loads of the row (one float apart) instead of two levels of in-vector shifts, which share
+    // the vector pipes with the max. x_prev and m2_prev are not kept up to date by it.
+    auto step_in_row = [&](int64_t t) LOL_INLINE_LAMBDA {
+      const float* p = row + (t - 2) * V::width;
+      const F m4 = join(join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1)),
+                        join(_mm512_loadu_ps(p + 2), _mm512_loadu_ps(p + 3)));  // t - 2
+      const F m8 = join(m4_prev, lanes_ahead<4>(m4_prev, m4));                  // t - 3
+      const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));                 // t - 4
+      const F m32_now = join(m16_prev, m16);                                    // t - 5
+      m4_prev = m4, m8_prev = m8, m16_prev = m16;
+      F made;
+      if constexpr (kPower == 32) {
+        made = m32_now;
+      } else {
+        made = join(m32[1], m32_now);
+        m32[1] = m32[0];
+        m32[0] = m32_now;
+      }
+      for (int64_t r = 0; r + 1 < kRing; ++r)
+        ring[r] = ring[r + 1];
+      ring[kRing - 1] = made;
+    };
     auto output = [&](int64_t k, __mmask16 store_lanes) LOL_INLINE_LAMBDA {
       const F left = before(ring, std::integral_constant<int64_t, kLeftVectors>{},
                             std::integral_constant<int64_t, kLeftLanes>{});
@@ -529,8 +552,15 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
     int64_t k = 0;
 #pragma GCC unroll 4
     for (; k + kLag + 1 < vectors; ++k) {
-      step(_mm512_loadu_ps(row + (k + kLag) * V::width));
+      step_in_row(k + kLag);
       output(k, 0xffff);
+    }
+    // What the steps after the loop take from the one before: vector t - 1 and m_2 of t - 2, for
+    // t = vectors - 1 (vectors - 2 is whole, and at least kLag + 1).
+    x_prev = _mm512_loadu_ps(row + (vectors - 2) * V::width);
+    {
+      const float* p = row + (vectors - 3) * V::width;
+      m2_prev = join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1));
     }
     step(_mm512_mask_loadu_ps(minus_inf, tail_lanes, row + (vectors - 1) * V::width));
     output(k++, 0xffff);
