@@ -492,13 +492,12 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
     for (int64_t r = 0; r < kRing; ++r)
       ring[r] = minus_inf;
     // Vector t in (x; -inf beyond the row), m_P of t - kLag into the ring.
-    auto step = [&](F x) LOL_INLINE_LAMBDA {
-      const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));      // vector t - 1
-      const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));   // t - 2
+    // The steps from m_4 of vector t - 2 on: m_8 of t - 3 .. m_P of t - kLag, into the ring.
+    auto step_from_m4 = [&](F m4) LOL_INLINE_LAMBDA {
       const F m8 = join(m4_prev, lanes_ahead<4>(m4_prev, m4));   // t - 3
       const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));  // t - 4
       const F m32_now = join(m16_prev, m16);                     // t - 5
-      x_prev = x, m2_prev = m2, m4_prev = m4, m8_prev = m8, m16_prev = m16;
+      m4_prev = m4, m8_prev = m8, m16_prev = m16;
       F made;  // m_P of vector t - kLag
       if constexpr (kPower == 32) {
         made = m32_now;
@@ -511,28 +510,19 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
         ring[r] = ring[r + 1];
       ring[kRing - 1] = made;
     };
+    auto step = [&](F x) LOL_INLINE_LAMBDA {
+      const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));     // vector t - 1
+      const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));  // t - 2
+      x_prev = x, m2_prev = m2;
+      step_from_m4(m4);
+    };
     // The same step inside the row, where vector t - 1 is whole: m_4 of t - 2 straight from four
     // loads of the row (one float apart) instead of two levels of in-vector shifts, which share
     // the vector pipes with the max. x_prev and m2_prev are not kept up to date by it.
     auto step_in_row = [&](int64_t t) LOL_INLINE_LAMBDA {
       const float* p = row + (t - 2) * V::width;
-      const F m4 = join(join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1)),
-                        join(_mm512_loadu_ps(p + 2), _mm512_loadu_ps(p + 3)));  // t - 2
-      const F m8 = join(m4_prev, lanes_ahead<4>(m4_prev, m4));                  // t - 3
-      const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));                 // t - 4
-      const F m32_now = join(m16_prev, m16);                                    // t - 5
-      m4_prev = m4, m8_prev = m8, m16_prev = m16;
-      F made;
-      if constexpr (kPower == 32) {
-        made = m32_now;
-      } else {
-        made = join(m32[1], m32_now);
-        m32[1] = m32[0];
-        m32[0] = m32_now;
-      }
-      for (int64_t r = 0; r + 1 < kRing; ++r)
-        ring[r] = ring[r + 1];
-      ring[kRing - 1] = made;
+      step_from_m4(join(join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1)),
+                        join(_mm512_loadu_ps(p + 2), _mm512_loadu_ps(p + 3))));
     };
     auto output = [&](int64_t k, __mmask16 store_lanes) LOL_INLINE_LAMBDA {
       const F left = before(ring, std::integral_constant<int64_t, kLeftVectors>{},
