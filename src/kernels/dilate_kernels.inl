@@ -1302,9 +1302,12 @@ constexpr CompressTable make_compress_table() {
 }
 inline constexpr CompressTable kCompress = make_compress_table();
 
+// 0, 1, .. 7: each lane's index.
+LOL_ALWAYS_INLINE __m256i lane_indices() noexcept {
+  return _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+}
 LOL_ALWAYS_INLINE __m256i lanes_below(int64_t n) noexcept {
-  return _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int32_t>(n)),
-                            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  return _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int32_t>(n)), lane_indices());
 }
 LOL_ALWAYS_INLINE __m256i compress_order(int mask) noexcept {
   return _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.lanes[mask]));
@@ -1314,7 +1317,6 @@ LOL_ALWAYS_INLINE __m256i compress_order(int mask) noexcept {
 __attribute__((noinline)) void add_listed(float* sources, float* row_starts, const float* values,
                                           int64_t count, const float* argcol,
                                           float* grad) noexcept {
-  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i rotate = _mm256_setr_epi32(7, 0, 1, 2, 3, 4, 5, 6);
   __m256i last = _mm256_set1_epi32(-1);  // the last target so far, in every lane
   int64_t groups = 0;
@@ -1335,7 +1337,7 @@ __attribute__((noinline)) void add_listed(float* sources, float* row_starts, con
     _mm256_storeu_si256(
         reinterpret_cast<__m256i*>(row_starts + groups),
         _mm256_permutevar8x32_epi32(
-            _mm256_add_epi32(lane, _mm256_set1_epi32(static_cast<int32_t>(e))), order));
+            _mm256_add_epi32(lane_indices(), _mm256_set1_epi32(static_cast<int32_t>(e))), order));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(sources + groups),
                         _mm256_permutevar8x32_epi32(target, order));
     groups += kCompress.count[starts];
@@ -1417,8 +1419,8 @@ LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m256 v, int nonzero, con
   const __m256i kw =
       _mm256_mullo_epi32(_mm256_maskload_epi32(reinterpret_cast<const int*>(arg_row + j), live),
                          _mm256_set1_epi32(static_cast<int32_t>(w)));
-  const __m256i column = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-                                          _mm256_set1_epi32(static_cast<int32_t>(j)));
+  const __m256i column =
+      _mm256_add_epi32(lane_indices(), _mm256_set1_epi32(static_cast<int32_t>(j)));
   const int64_t at = lists.listed;
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(lists.sources + at),
                       _mm256_permutevar8x32_epi32(_mm256_add_epi32(kw, column), order));
