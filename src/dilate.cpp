@@ -17,7 +17,7 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   const int64_t horizontal = radius < width - 1 ? radius : width - 1;
   auto smaller = [](int64_t a, int64_t b) { return a < b ? a : b; };
   auto larger = [](int64_t a, int64_t b) { return a > b ? a : b; };
-  // Van Herk (dilate_plane, with or without indices: sized for with): two blocks of backward
+  // Van Herk (dilate_plane, with or without indices: sized for with): one block of backward
   // maxima and their indices (2r + 1 rows each, fewer than n where the blocks run: wider windows
   // are van_herk_group_wide's, which needs none) for a group of columns, and for the row pass
   // three transposed strips (input, maxima, indices). Sized for every radius up to `radius`, not
@@ -26,7 +26,7 @@ int64_t dilate_scratch(int64_t height, int64_t width, int64_t radius) {
   const int64_t direct_max =
       smaller(direct_max_radius(height, width, false), direct_max_radius(height, width, true));
   auto blocks = [&](int64_t r, int64_t n) {
-    return 4 * smaller(2 * r + 1, n) * kVanHerkGroupFloats;
+    return 2 * smaller(2 * r + 1, n) * kVanHerkGroupFloats;
   };
   int64_t van_herk = 0;
   if (vertical > direct_max) van_herk = blocks(vertical, height);

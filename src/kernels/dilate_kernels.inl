@@ -862,8 +862,21 @@ __attribute__((noinline)) inline void van_herk_group_wide(const float* t, int64_
   }
 }
 
+// One block's S in van_herk_group's buffer of 2r + 1 rows: row q at first + q * step. The
+// blocks alternate between the rows in order and reversed, so that each sweep writes the next
+// block's S (its rows k - 1 down to 0) into the rows of this block's S that it has read (its
+// rows 0 up to k - 1): one buffer, not two. At r = 32 with groups of four vectors that is 16.6 KB
+// of L1 instead of 33 KB, beside the block's 16.6 KB of row maxima, which the sweep reads twice.
+struct SuffixRows {
+  float* first;
+  int64_t step;
+  float* row(int64_t q) const noexcept { return first + q * step; }
+  // The next block's S: its row q is this block's row k - 1 - q.
+  SuffixRows flipped(int64_t k) const noexcept { return {first + (k - 1) * step, -step}; }
+};
+
 // The addressing of van_herk_group's sweeps: p[j] = t[j - r] (rows `stride` apart), the S
-// buffers' rows of Group vectors (Chain::parts buffers of (2r + 1) rows, part_stride() apart) and
+// buffer's rows of Group vectors (Chain::parts buffers of (2r + 1) rows, part_stride() apart) and
 // the output rows.
 template <class Chain, int64_t Group>
 struct VanHerkRows {
@@ -879,11 +892,11 @@ struct VanHerkRows {
   Chain input(int64_t j, int64_t c) const noexcept {
     return Chain::input(t + (j - r) * stride + c * O::width, index_bits(j - r));
   }
-  Chain s_at(const float* buffer, int64_t q, int64_t c) const noexcept {
-    return Chain::load(buffer + q * kWidth + c * O::width, part_stride());
+  Chain s_at(const SuffixRows& buffer, int64_t q, int64_t c) const noexcept {
+    return Chain::load(buffer.row(q) + c * O::width, part_stride());
   }
-  void s_put(float* buffer, int64_t q, int64_t c, const Chain& x) const noexcept {
-    x.store(buffer + q * kWidth + c * O::width, part_stride());
+  void s_put(const SuffixRows& buffer, int64_t q, int64_t c, const Chain& x) const noexcept {
+    x.store(buffer.row(q) + c * O::width, part_stride());
   }
   void put(int64_t i, int64_t c, const Chain& x) const noexcept {
     const int64_t at = i * out_stride + c * O::width;
@@ -900,12 +913,15 @@ struct VanHerkRows {
 // 64 x 64 dilation at r = 3 took 1.10x).
 template <class Chain, int64_t Group>
 __attribute__((noinline)) void van_herk_block_at_end(const VanHerkRows<Chain, Group> rows,
-                                                     int64_t n, int64_t start, const float* s_this,
-                                                     float* s_next) noexcept {
+                                                     int64_t n, int64_t start,
+                                                     const SuffixRows s_this,
+                                                     const SuffixRows s_next) noexcept {
   const int64_t r = rows.r;
   auto input = [&](int64_t j, int64_t c) { return rows.input(j, c); };
-  auto s_at = [&](const float* buffer, int64_t q, int64_t c) { return rows.s_at(buffer, q, c); };
-  auto s_put = [&](float* buffer, int64_t q, int64_t c, const Chain& x) {
+  auto s_at = [&](const SuffixRows& buffer, int64_t q, int64_t c) {
+    return rows.s_at(buffer, q, c);
+  };
+  auto s_put = [&](const SuffixRows& buffer, int64_t q, int64_t c, const Chain& x) {
     rows.s_put(buffer, q, c, x);
   };
   auto put = [&](int64_t i, int64_t c, const Chain& x) { rows.put(i, c, x); };
@@ -949,16 +965,17 @@ __attribute__((noinline)) void van_herk_block_at_end(const VanHerkRows<Chain, Gr
 
 // `Group` vectors of Chain::O side by side (independent chains), for 2r < n - 1 (the wider
 // windows are van_herk_group_wide's), so that a block is shorter than the column. suffix holds
-// 2 Chain::parts (2r + 1) rows of Group * O::width floats; out_index is ignored without indices.
+// Chain::parts (2r + 1) rows of Group * O::width floats; out_index is ignored without indices.
 template <class Chain, int64_t Group>
 inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r, float* out,
                            float* out_index, int64_t out_stride, float* suffix) noexcept {
   const VanHerkRows<Chain, Group> rows{t, stride, r, out, out_index, out_stride};
   const int64_t k = 2 * r + 1;
-  float* buffers[2] = {suffix, suffix + Chain::parts * rows.part_stride()};
   auto input = [&](int64_t j, int64_t c) { return rows.input(j, c); };
-  auto s_at = [&](const float* buffer, int64_t q, int64_t c) { return rows.s_at(buffer, q, c); };
-  auto s_put = [&](float* buffer, int64_t q, int64_t c, const Chain& x) {
+  auto s_at = [&](const SuffixRows& buffer, int64_t q, int64_t c) {
+    return rows.s_at(buffer, q, c);
+  };
+  auto s_put = [&](const SuffixRows& buffer, int64_t q, int64_t c, const Chain& x) {
     rows.s_put(buffer, q, c, x);
   };
   auto put = [&](int64_t i, int64_t c, const Chain& x) { rows.put(i, c, x); };
@@ -966,19 +983,21 @@ inline void van_herk_group(const float* t, int64_t n, int64_t stride, int64_t r,
   // Block 0's S, backward.
   for (int64_t c = 0; c < Group; ++c)
     s[c] = g[c] = Chain::minus_inf();
+  SuffixRows s_next{suffix, rows.kWidth};  // block 0's, its rows in order
   for (int64_t q = k - 1; q >= 0; --q) {
     if (q >= r) {  // p[q] is real (k - 1 = 2r < r + n)
       for (int64_t c = 0; c < Group; ++c)
         s[c].backward(input(q, c));
     }
     for (int64_t c = 0; c < Group; ++c)
-      s_put(buffers[0], q, c, s[c]);
+      s_put(s_next, q, c, s[c]);
   }
   for (int64_t c = 0; c < Group; ++c)
     put(0, c, s[c]);  // output 0 fills block 0: S alone
-  for (int64_t start = 0, b = 0; start + 1 < n; start += k, ++b) {
-    const float* s_this = buffers[b & 1];
-    float* s_next = buffers[(b + 1) & 1];
+  for (int64_t start = 0; start + 1 < n; start += k) {
+    // Each row of s_next is written after the sweep has read the row of s_this it takes.
+    const SuffixRows s_this = s_next;
+    s_next = s_this.flipped(k);
     const int64_t next = start + k;  // the block G runs over, whose S is made for the next sweep
     if (next + k <= n) {
       // The next block lies inside the plane: every row is real and every output exists.
@@ -1020,7 +1039,7 @@ inline void van_herk_sweep(const float* t, int64_t n, int64_t stride, int64_t r,
 static_assert(4 * V::width <= kVanHerkGroupFloats, "van Herk's groups fit its scratch");
 
 // van_herk_group over the w columns of a strip: four vectors at a time, then two, then one, then
-// single lanes. suffix: 2 Chain::parts (2r + 1) kVanHerkGroupFloats floats (none when Wide). Two
+// single lanes. suffix: Chain::parts (2r + 1) kVanHerkGroupFloats floats (none when Wide). Two
 // side by side are the row pass's 16-row strips on AVX2: one vector at a time, each sweep waited on
 // its own chains (Zen 3: the value-only dilation at r = 8-32 took 0.77-0.93x with pairs). Wide:
 // every window reaches an end of the column (van_herk_group_wide).
