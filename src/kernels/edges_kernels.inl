@@ -66,6 +66,65 @@ inline V::F last_lane_everywhere(V::F v) noexcept {
   return _mm512_permutexvar_ps(_mm512_set1_epi32(15), v);
 }
 
+// s and d of a whole vector at column j, from the rows above, at and below.
+LOL_ALWAYS_INLINE void vertical_in_registers(const float* up, const float* mid, const float* dn,
+                                             int64_t j, bool central, V::F& s, V::F& d) noexcept {
+  const V::F u = V::load(up + j), m = V::load(mid + j), n = V::load(dn + j);
+  s = central ? m : (u + n) + (m + m);
+  d = n - u;
+}
+
+// gx and gy of kLanes vectors from s and d of those vectors and the one on each side
+// (s[0], s[kLanes + 1]).
+template <int64_t kLanes>
+LOL_ALWAYS_INLINE void horizontal_in_registers(const V::F* s, const V::F* d, bool central, V::F* gx,
+                                               V::F* gy) noexcept {
+  const V::F half = V::set(0.5f);
+  for (int64_t u = 0; u < kLanes; ++u) {
+    const V::F s_left = lanes_shifted_right(s[u + 1], s[u]);
+    const V::F s_right = lanes_shifted_left(s[u + 1], s[u + 2]);
+    const V::F d_left = lanes_shifted_right(d[u + 1], d[u]);
+    const V::F d_right = lanes_shifted_left(d[u + 1], d[u + 2]);
+    const V::F d_mid = d[u + 1];
+    gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
+    gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
+  }
+}
+
+// E of a plane of rows of 64 (DIAMOND's frames), two rows at a time: the same operations on each
+// row as edges_plane_in_registers, the rows' eight square roots issued together and the loads
+// they share made once. Rows i and i + 1 are contiguous, so their outputs are columns 0 .. 127
+// from row i's start. A row of four vectors alone paid about 5 cycles of its own (lol_edges: 2.6
+// ns per vector at 64 wide, 2.2 at 256). On the Zen 5 machine the loss at (32, 3, 64, 64) took
+// 0.93-0.97x at r = 4 (four comparisons), 0.93-0.99x at r = 1, 0.94-0.95x at r = 8, 0.98x on
+// noise, 0.97x on two threads. Returns the rows done: an odd last row is left to the caller.
+inline int64_t edges_row_pairs_of_64(const EdgeParams& p, const float* x, int64_t h, float* e,
+                                     float* gxq, float* gyq) noexcept {
+  using F = V::F;
+  constexpr int64_t w = 4 * V::width;
+  const bool central = p.central;
+  for (int64_t i = 0; i + 1 < h; i += 2) {
+    const float* rows[4] = {x + max_i64(i - 1, 0) * w, x + i * w, x + (i + 1) * w,
+                            x + min_i64(i + 2, h - 1) * w};
+    F gx[8], gy[8];
+    for (int64_t k = 0; k < 2; ++k) {
+      F s[6], d[6];  // vectors -1 .. 4 of row i + k; columns -1 and 64 replicate 0 and 63
+      for (int64_t v = 0; v < 4; ++v)
+        vertical_in_registers(rows[k], rows[k + 1], rows[k + 2], v * V::width, central, s[v + 1],
+                              d[v + 1]);
+      s[0] = first_lane_everywhere(s[1]);
+      d[0] = first_lane_everywhere(d[1]);
+      s[5] = last_lane_everywhere(s[4]);
+      d[5] = last_lane_everywhere(d[4]);
+      horizontal_in_registers<4>(s, d, central, gx + 4 * k, gy + 4 * k);
+    }
+    edges_finish<V, 8>(p, gx, gy, e + i * w, gxq ? gxq + i * w : nullptr,
+                       gyq ? gyq + i * w : nullptr, 0,
+                       [](float* at, F v) LOL_INLINE_LAMBDA { V::store(at, v); });
+  }
+  return h - h % 2;
+}
+
 // E of a plane, a row at a time (see above).
 template <bool kTail>
 void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, int64_t w, float* e,
@@ -78,7 +137,9 @@ void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, in
   const int64_t tail = w - (vectors - 1) * V::width;
   const int64_t whole = kTail ? vectors - 1 : vectors;  // vectors of 16 columns
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
-  for (int64_t i = 0; i < h; ++i) {
+  const int64_t first_row =
+      !kTail && w == 4 * V::width ? edges_row_pairs_of_64(p, x, h, e, gxq, gyq) : 0;
+  for (int64_t i = first_row; i < h; ++i) {
     const float* up = x + max_i64(i - 1, 0) * w;
     const float* mid = x + i * w;
     const float* dn = x + min_i64(i + 1, h - 1) * w;
@@ -88,9 +149,7 @@ void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, in
     auto vertical = [&](int64_t v, F& s, F& d) {
       const int64_t j = v * V::width;
       if (!kTail || v < whole) {
-        const F u = V::load(up + j), m = V::load(mid + j), n = V::load(dn + j);
-        s = central ? m : (u + n) + (m + m);
-        d = n - u;
+        vertical_in_registers(up, mid, dn, j, central, s, d);
         return;
       }
       const F u = _mm512_maskz_loadu_ps(tail_lanes, up + j);
@@ -122,16 +181,7 @@ void edges_plane_in_registers(const EdgeParams& p, const float* x, int64_t h, in
         }
       }
       F gx[kLanes], gy[kLanes];
-      const F half = V::set(0.5f);
-      for (int64_t u = 0; u < kLanes; ++u) {
-        const F s_left = lanes_shifted_right(s[u + 1], s[u]);
-        const F s_right = lanes_shifted_left(s[u + 1], s[u + 2]);
-        const F d_left = lanes_shifted_right(d[u + 1], d[u]);
-        const F d_right = lanes_shifted_left(d[u + 1], d[u + 2]);
-        const F d_mid = d[u + 1];
-        gx[u] = central ? (s_right - s_left) * half : s_right - s_left;
-        gy[u] = central ? d_mid * half : (d_left + d_right) + (d_mid + d_mid);
-      }
+      horizontal_in_registers<kLanes>(s, d, central, gx, gy);
       edges_finish<V, kLanes>(p, gx, gy, e_row, gxq_row, gyq_row, v0 * V::width,
                               [&](float* at, F v) LOL_INLINE_LAMBDA {
                                 if (kTail && in_tail) {
