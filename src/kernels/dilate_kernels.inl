@@ -416,7 +416,21 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
   const int64_t vectors = (w + V::width - 1) / V::width;
   const int64_t tail = w - (vectors - 1) * V::width;  // 1 .. 16 columns in the last vector
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
-  for (int64_t i = 0; i < h; ++i) {
+  int64_t first_row = 0;
+  if (vectors == kRowChunk) {
+    // Rows of one chunk (64 wide, DIAMOND's frames) two at a time, without the dispatch on the
+    // last chunk's size: the loss at (32, 3, 64, 64) took 0.97-1.03x at r = 4 (median 0.985 of
+    // eight comparisons), 0.96-0.99x at r = 1, 0.99x at r = 8.
+    for (; first_row + 1 < h; first_row += 2) {
+      for (int64_t k = 0; k < 2; ++k) {
+        const int64_t i = first_row + k;
+        row_chunk_in_registers<kRadius, kIndexed, kRowChunk, false>(
+            a + i * w, 0, vectors, tail_lanes, t + i * t_stride,
+            kIndexed ? argcol + i * w : nullptr);
+      }
+    }
+  }
+  for (int64_t i = first_row; i < h; ++i) {
     const float* row = a + i * w;
     float* out = t + i * t_stride;
     float* col_out = kIndexed ? argcol + i * w : nullptr;
