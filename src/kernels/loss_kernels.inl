@@ -12,7 +12,7 @@ constexpr int64_t kSumBlock = 1024;
 // backward as they are made (accumulate_listed in dilate_kernels.inl, whose rules decide how many
 // rows), while each vector is in a register: the backward then does not read those rows of seeds
 // again for them, nor branch on each of their vectors.
-template <bool kUnitKappa, bool kList>
+template <bool kUnitKappa, bool kList, bool kMask>
 inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const float* d_prev,
                                  float* d_pred, const float* mask, int64_t count, float kappa,
                                  float seed_floor, float* g,
@@ -30,10 +30,18 @@ inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const
         return v / k;
       }
     };
-    const auto m = mask ? O::load(mask + p) : one;
-    const auto emerge_weight = m * (one - O::min(over_kappa(O::load(d_prev + p)), one));
+    // Without a mask m = 1, and x * 1 is x bit for bit: the products are left out, with the
+    // branch on the mask for every vector (the loss at (32, 3, 64, 64), r = 4: 0.96-1.00x).
+    auto masked = [&](auto v) {
+      if constexpr (kMask) {
+        return O::load(mask + p) * v;
+      } else {
+        return v;
+      }
+    };
+    const auto emerge_weight = masked(one - O::min(over_kappa(O::load(d_prev + p)), one));
     const auto presence_arg = over_kappa(O::load(d_pred + p));
-    const auto vanish_weight = O::load(e_prev + p) * m;
+    const auto vanish_weight = masked(O::load(e_prev + p));
     emerge = emerge + O::load(e_pred + p) * emerge_weight;
     vanish = vanish + vanish_weight * (one - O::min(presence_arg, one));
     if (!g) return O::set(0.0f);
@@ -103,8 +111,12 @@ inline LossSums loss_terms_plane(const float* e_pred, const float* e_prev, const
                                  float seed_floor, float* g, SeedListing* listing) noexcept {
   if (listing) listing->rows = listing->listed = 0;
   auto run = [&](auto unit_kappa, auto list_tag) {
-    return loss_terms_kappa<decltype(unit_kappa)::value, decltype(list_tag)::value>(
-        e_pred, e_prev, d_prev, d_pred, mask, count, kappa, seed_floor, g, listing);
+    auto with_mask = [&](auto mask_tag) {
+      return loss_terms_kappa<decltype(unit_kappa)::value, decltype(list_tag)::value,
+                              decltype(mask_tag)::value>(e_pred, e_prev, d_prev, d_pred, mask,
+                                                         count, kappa, seed_floor, g, listing);
+    };
+    return mask ? with_mask(std::true_type{}) : with_mask(std::false_type{});
   };
   using Yes = std::true_type;
   using No = std::false_type;
