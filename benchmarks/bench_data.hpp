@@ -53,6 +53,17 @@ inline void dilate_lol(int64_t n, const float* a, int32_t r, float* out) {
   lol::dilate({1, 1, n, n, lol::Layout::nchw}, a, r, out, /*num_threads=*/1);
 }
 
+// The loss's inputs as the benchmarks time it: pred and prev, one radius per sample, no mask or
+// sigma.
+inline lol::LossInputs loss_inputs(const std::vector<float>& pred, const std::vector<float>& prev,
+                                   const std::vector<int32_t>& radius) {
+  lol::LossInputs in;
+  in.pred = pred.data();
+  in.prev = prev.data();
+  in.radius = radius.data();
+  return in;
+}
+
 // The streaming bound: c = a + b, what any pass that reads two arrays and writes a third costs at
 // the least.
 inline void stream_add(const float* a, const float* b, int64_t count, float* c) {

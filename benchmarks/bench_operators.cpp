@@ -102,10 +102,7 @@ void BM_Loss(benchmark::State& state) {
   std::vector<int32_t> radius(static_cast<size_t>(s.batch), static_cast<int32_t>(state.range(1)));
   lol::Options o;
   o.num_threads = static_cast<int32_t>(state.range(2));
-  lol::LossInputs in;
-  in.pred = pred.data();
-  in.prev = prev.data();
-  in.radius = radius.data();
+  const lol::LossInputs in = lol_bench::loss_inputs(pred, prev, radius);
   lol::LossOutputs out;
   out.grad_pred = with_grad ? grad.data() : nullptr;
   for (auto _ : state) {
@@ -131,10 +128,7 @@ void BM_LossNewFrames(benchmark::State& state) {
   std::vector<int32_t> radius(static_cast<size_t>(s.batch), static_cast<int32_t>(state.range(0)));
   lol::Options o;
   o.num_threads = static_cast<int32_t>(state.range(1));
-  lol::LossInputs in;
-  in.pred = pred.data();
-  in.prev = prev.data();
-  in.radius = radius.data();
+  const lol::LossInputs in = lol_bench::loss_inputs(pred, prev, radius);
   lol::LossOutputs out;
   out.grad_pred = grad.data();
   uint32_t call = 0;

@@ -104,10 +104,7 @@ struct LossCase {
   float run(int32_t threads) {
     lol::Options options;
     options.num_threads = threads;
-    lol::LossInputs in;
-    in.pred = pred.data();
-    in.prev = prev.data();
-    in.radius = radius.data();
+    const lol::LossInputs in = lol_bench::loss_inputs(pred, prev, radius);
     lol::LossOutputs out;
     out.grad_pred = grad.data();
     return lol::loss(options, shape, in, out);
