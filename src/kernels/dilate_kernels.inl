@@ -418,9 +418,9 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
   int64_t first_row = 0;
   if (vectors == kRowChunk) {
-    // Rows of one chunk (64 wide, DIAMOND's frames) two at a time, without the dispatch on the
-    // last chunk's size: the loss at (32, 3, 64, 64) took 0.97-1.03x at r = 4 (median 0.985 of
-    // eight comparisons), 0.96-0.99x at r = 1, 0.99x at r = 8.
+    // Rows of one chunk (49 to 64 wide; DIAMOND's frames are 64) two at a time, without the
+    // dispatch on the last chunk's size: the loss at (32, 3, 64, 64) took 0.97-1.03x at r = 4
+    // (median 0.985 of eight comparisons), 0.96-0.99x at r = 1, 0.99x at r = 8.
     for (; first_row + 1 < h; first_row += 2) {
       for (int64_t k = 0; k < 2; ++k) {
         const int64_t i = first_row + k;
