@@ -318,8 +318,8 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
   for (int64_t k = 1; k < kHave; ++k) {
     const int64_t v = c0 + k - 1;
     const bool last_of_row = !kRightReal && k == kN;
-    m[k] = last_of_row   ? _mm512_mask_loadu_ps(minus_inf, tail_lanes, row + v * V::width)
-           : k == kN + 1 ? _mm512_mask_loadu_ps(minus_inf, mask_of(v), row + v * V::width)
+    m[k] = last_of_row   ? load_lanes(minus_inf, tail_lanes, row + v * V::width)
+           : k == kN + 1 ? load_lanes(minus_inf, mask_of(v), row + v * V::width)
                          : _mm512_loadu_ps(row + v * V::width);
   }
   // Every value of the windows +0 (E's flat parts): each window's first element, +0, and its
@@ -341,10 +341,9 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
             !kRightReal && k == kN ? tail_lanes : static_cast<__mmask16>(0xffff);
         const F column =
             _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width)));
-        _mm512_mask_storeu_ps(
-            col_out + v * V::width, lanes,
-            _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
-        _mm512_mask_storeu_ps(out + v * V::width, lanes, zero);
+        store_lanes(col_out + v * V::width, lanes,
+                    _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
+        store_lanes(out + v * V::width, lanes, zero);
       }
       return;
     }
@@ -399,13 +398,13 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
               static_cast<float>(kRadius - kRightStart));
       const F column = _mm512_add_ps(
           off, _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width))));
-      _mm512_mask_storeu_ps(col_out + v * V::width, lanes,
-                            _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
+      store_lanes(col_out + v * V::width, lanes,
+                  _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
     } else {
       F unused = zero;
       combine(value, unused, right, unused, 0.0f);
     }
-    _mm512_mask_storeu_ps(out + v * V::width, lanes, value);
+    store_lanes(out + v * V::width, lanes, value);
   }
 }
 
@@ -538,12 +537,12 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
       step_from_m4(join(join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1)),
                         join(_mm512_loadu_ps(p + 2), _mm512_loadu_ps(p + 3))));
     };
-    auto output = [&](int64_t k, __mmask16 store_lanes) LOL_INLINE_LAMBDA {
+    auto output = [&](int64_t k, __mmask16 lanes) LOL_INLINE_LAMBDA {
       const F left = before(ring, std::integral_constant<int64_t, kLeftVectors>{},
                             std::integral_constant<int64_t, kLeftLanes>{});
       const F right = before(ring, std::integral_constant<int64_t, kRightVectors>{},
                              std::integral_constant<int64_t, kRightLanes>{});
-      _mm512_mask_storeu_ps(out + k * V::width, store_lanes, join(left, right));
+      store_lanes(out + k * V::width, lanes, join(left, right));
     };
     // Whole vectors in and out, unrolled so that the running values' moves from one step to the
     // next become renamings; the first kLag steps and the last kLag + 1 (the row's last vector,
@@ -566,7 +565,7 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
       const float* p = row + (vectors - 3) * V::width;
       m2_prev = join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1));
     }
-    step(_mm512_mask_loadu_ps(minus_inf, tail_lanes, row + (vectors - 1) * V::width));
+    step(load_lanes(minus_inf, tail_lanes, row + (vectors - 1) * V::width));
     output(k++, 0xffff);
 #pragma GCC unroll 8
     for (int64_t q = 1; q <= kLag; ++q, ++k) {
@@ -1294,8 +1293,8 @@ __attribute__((noinline)) void add_listed(float* sources, float* row_starts, con
   for (int64_t e = 0; e < count; e += 16) {
     const int64_t n = min_i64(16, count - e);
     const auto valid = static_cast<__mmask16>(n == 16 ? 0xffff : (1u << n) - 1);
-    const __m512i source = _mm512_maskz_loadu_epi32(valid, sources + e);
-    const __m512i row_start = _mm512_maskz_loadu_epi32(valid, row_starts + e);
+    const __m512i source = load_lanes_epi32(valid, sources + e);
+    const __m512i row_start = load_lanes_epi32(valid, row_starts + e);
     const __m512i target = _mm512_add_epi32(
         row_start, _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), valid, source, argcol, 4));
     // A group starts where the target changes, and at every fourth seed.
@@ -1430,11 +1429,12 @@ inline SeedLists seed_lists(float* slots, const ListingLimits& limits, int64_t l
 
 #ifdef LOL_TARGET_AVX512
 // Lists the lanes `nonzero` of v, the seeds at columns j .. j + 15 of a row whose argrow is
-// arg_row, by compress (no branch per lane).
-LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzero,
+// arg_row, by compress (no branch per lane). live: the lanes inside the row (nonzero's among
+// them); argrow is read on those, and the compress keeps only nonzero's.
+LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzero, __mmask16 live,
                                     const float* arg_row, int64_t j, int64_t w) noexcept {
   const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m512i kw = _mm512_mullo_epi32(_mm512_maskz_loadu_epi32(nonzero, arg_row + j),
+  const __m512i kw = _mm512_mullo_epi32(load_lanes_epi32(live, arg_row + j),
                                         _mm512_set1_epi32(static_cast<int32_t>(w)));
   const __m512i column = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(j)));
   const int64_t at = lists.listed;
@@ -1488,10 +1488,10 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
     const float* row_seeds = seed + i * w;
     const float* arg_row = argrow + i * w;
     auto list = [&](int64_t j, __mmask16 live) LOL_INLINE_LAMBDA {
-      const __m512 v = _mm512_maskz_loadu_ps(live, row_seeds + j);
+      const __m512 v = load_lanes(_mm512_setzero_ps(), live, row_seeds + j);
       const __mmask16 nonzero = _mm512_mask_cmpneq_ps_mask(live, v, _mm512_setzero_ps());
       if (nonzero == 0) return;  // most vectors: the seeds lie near prev's edges
-      list_nonzero(lists, v, nonzero, arg_row, j, w);
+      list_nonzero(lists, v, nonzero, live, arg_row, j, w);
     };
     int64_t j = 0;
     for (; j + 16 <= w; j += 16)

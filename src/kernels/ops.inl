@@ -208,4 +208,24 @@ LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
         _mm512_alignr_epi32(_mm512_castps_si512(next), _mm512_castps_si512(cur), kShift));
   }
 }
+
+// The lanes `lanes` of the vector at p (the others from `fill`, or left as they are in memory),
+// by a plain load or store when that is every lane: on the Zen 5 machine a masked one costs more
+// even then. With plain ones at the ends of rows that are whole vectors (the dilation's row
+// passes, the seed listing) the loss at (32, 3, 64, 64) took 0.97-0.99x at r = 4, lol_dilate of
+// a 64 x 64 plane 0.84x at r = 1 and 0.95x at r = 4.
+LOL_ALWAYS_INLINE __m512 load_lanes(__m512 fill, __mmask16 lanes, const float* p) noexcept {
+  return lanes == 0xffff ? _mm512_loadu_ps(p) : _mm512_mask_loadu_ps(fill, lanes, p);
+}
+// The same for 32-bit integers (index bit patterns in float slots), the other lanes 0.
+LOL_ALWAYS_INLINE __m512i load_lanes_epi32(__mmask16 lanes, const float* p) noexcept {
+  return lanes == 0xffff ? _mm512_loadu_si512(p) : _mm512_maskz_loadu_epi32(lanes, p);
+}
+LOL_ALWAYS_INLINE void store_lanes(float* p, __mmask16 lanes, __m512 v) noexcept {
+  if (lanes == 0xffff) {
+    _mm512_storeu_ps(p, v);
+  } else {
+    _mm512_mask_storeu_ps(p, lanes, v);
+  }
+}
 #endif
