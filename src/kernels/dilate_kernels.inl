@@ -1431,8 +1431,9 @@ inline SeedLists seed_lists(float* slots, const ListingLimits& limits, int64_t l
 // Lists the lanes `nonzero` of v, the seeds at columns j .. j + 15 of a row whose argrow is
 // arg_row, by compress (no branch per lane). live: the lanes inside the row (nonzero's among
 // them); argrow is read on those, and the compress keeps only nonzero's.
-LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzero, __mmask16 live,
-                                    const float* arg_row, int64_t j, int64_t w) noexcept {
+LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzero,
+                                    const float* arg_row, int64_t j, int64_t w,
+                                    __mmask16 live) noexcept {
   const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   const __m512i kw = _mm512_mullo_epi32(load_lanes_epi32(live, arg_row + j),
                                         _mm512_set1_epi32(static_cast<int32_t>(w)));
@@ -1491,7 +1492,7 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
       const __m512 v = load_lanes(_mm512_setzero_ps(), live, row_seeds + j);
       const __mmask16 nonzero = _mm512_mask_cmpneq_ps_mask(live, v, _mm512_setzero_ps());
       if (nonzero == 0) return;  // most vectors: the seeds lie near prev's edges
-      list_nonzero(lists, v, nonzero, live, arg_row, j, w);
+      list_nonzero(lists, v, nonzero, arg_row, j, w, live);
     };
     int64_t j = 0;
     for (; j + 16 <= w; j += 16)

@@ -65,7 +65,7 @@ inline LossSums loss_terms_kappa(const float* e_pred, const float* e_prev, const
   auto list = [&](V::F seeds, int64_t p) LOL_INLINE_LAMBDA {
     const __mmask16 nonzero = _mm512_cmpneq_ps_mask(seeds, _mm512_setzero_ps());
     if (nonzero != 0)
-      list_nonzero(lists, seeds, nonzero, 0xffff, listing->argrow + (p - column), column, w);
+      list_nonzero(lists, seeds, nonzero, listing->argrow + (p - column), column, w, 0xffff);
     column += V::width;
     if (column < w) return;
     column = 0;
