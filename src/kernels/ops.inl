@@ -212,9 +212,10 @@ LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
 // The lanes `lanes` of the vector at p (the others from `fill`, or left as they are in memory),
 // by a plain load or store when that is every lane. On the Zen 5 machine, with plain ones at the
 // ends of rows that are whole vectors (the dilation's row passes, the seed listing), the loss at
-// (32, 3, 64, 64) took 0.97-0.99x at r = 4 and lol_dilate of a 64 x 64 plane 0.84x at r = 1,
-// although a loop of masked loads or stores alone runs at the plain ones' rate: the cost is in
-// how they meet the passes' other work, not isolated.
+// (32, 3, 64, 64) took 0.97-0.99x at r = 4 and lol_dilate of a 64 x 64 plane 0.84x at r = 1.
+// Masked ones issue at the plain ones' rate, but take longer when something waits on them: a
+// chain of dependent loads took 4.1 ns a link masked against 3.5 plain, a load of the vector a
+// store had just written 7.5 ns after a masked store against 5.3 after a plain one.
 LOL_ALWAYS_INLINE __m512 load_lanes(__m512 fill, __mmask16 lanes, const float* p) noexcept {
   return lanes == 0xffff ? _mm512_loadu_ps(p) : _mm512_mask_loadu_ps(fill, lanes, p);
 }
