@@ -1354,9 +1354,14 @@ __attribute__((noinline)) void add_listed(float* sources, float* row_starts, con
   int64_t groups = 0;
   for (int64_t e = 0; e < count; e += 8) {
     const __m256i valid = lanes_below(min_i64(8, count - e));
-    const __m256i source = _mm256_maskload_epi32(reinterpret_cast<const int*>(sources + e), valid);
+    // Plain loads where all 8 are listed (as on AVX-512, load_lanes).
+    const bool whole = count - e >= 8;
+    const __m256i source =
+        whole ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sources + e))
+              : _mm256_maskload_epi32(reinterpret_cast<const int*>(sources + e), valid);
     const __m256i row_start =
-        _mm256_maskload_epi32(reinterpret_cast<const int*>(row_starts + e), valid);
+        whole ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row_starts + e))
+              : _mm256_maskload_epi32(reinterpret_cast<const int*>(row_starts + e), valid);
     const __m256i target = _mm256_add_epi32(
         row_start,
         _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(argcol),
@@ -1446,13 +1451,16 @@ LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzer
   lists.listed = at + __builtin_popcount(nonzero);
 }
 #else
-// The same on AVX2: the seeds at columns j .. j + 7, `live` the lanes inside the row.
+// The same on AVX2: the seeds at columns j .. j + 7, `live` the lanes inside the row (all of them
+// when Whole is true: then argrow is loaded plainly).
+template <class Whole>
 LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m256 v, int nonzero, const float* arg_row,
-                                    int64_t j, int64_t w, __m256i live) noexcept {
+                                    int64_t j, int64_t w, __m256i live, Whole) noexcept {
   const __m256i order = compress_order(nonzero);
-  const __m256i kw =
-      _mm256_mullo_epi32(_mm256_maskload_epi32(reinterpret_cast<const int*>(arg_row + j), live),
-                         _mm256_set1_epi32(static_cast<int32_t>(w)));
+  const __m256i arg = Whole::value
+                          ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(arg_row + j))
+                          : _mm256_maskload_epi32(reinterpret_cast<const int*>(arg_row + j), live);
+  const __m256i kw = _mm256_mullo_epi32(arg, _mm256_set1_epi32(static_cast<int32_t>(w)));
   const __m256i column =
       _mm256_add_epi32(lane_indices(), _mm256_set1_epi32(static_cast<int32_t>(j)));
   const int64_t at = lists.listed;
@@ -1504,18 +1512,20 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
   auto list_row = [&](int64_t i) LOL_INLINE_LAMBDA {
     const float* row_seeds = seed + i * w;
     const float* arg_row = argrow + i * w;
-    auto list = [&](int64_t j, __m256i live) LOL_INLINE_LAMBDA {
-      const __m256 v = _mm256_maskload_ps(row_seeds + j, live);
+    // whole: every lane inside the row, loaded plainly (as on AVX-512, load_lanes).
+    auto list = [&](int64_t j, __m256i live, auto whole) LOL_INLINE_LAMBDA {
+      const __m256 v = decltype(whole)::value ? _mm256_loadu_ps(row_seeds + j)
+                                              : _mm256_maskload_ps(row_seeds + j, live);
       // Unordered: NaN counts as nonzero, as on AVX-512.
       const int nonzero = _mm256_movemask_ps(_mm256_and_ps(
           _mm256_cmp_ps(v, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_castsi256_ps(live)));
       if (nonzero == 0) return;  // most vectors: the seeds lie near prev's edges
-      list_nonzero(lists, v, nonzero, arg_row, j, w, live);
+      list_nonzero(lists, v, nonzero, arg_row, j, w, live, whole);
     };
     int64_t j = 0;
     for (; j + 8 <= w; j += 8)
-      list(j, _mm256_set1_epi32(-1));
-    if (tail) list(j, lanes_below(tail));
+      list(j, _mm256_set1_epi32(-1), std::true_type{});
+    if (tail) list(j, lanes_below(tail), std::false_type{});
   };
 #endif
   auto add = [&] {
