@@ -1344,6 +1344,15 @@ LOL_ALWAYS_INLINE __m256i lanes_below(int64_t n) noexcept {
 LOL_ALWAYS_INLINE __m256i compress_order(int mask) noexcept {
   return _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.lanes[mask]));
 }
+// The lanes `lanes` of the 8 floats (or 32-bit integers) at p, 0 in the others: a plain load when
+// `whole` (every lane wanted), as AVX-512's load_lanes (ops.inl).
+LOL_ALWAYS_INLINE __m256 load_lanes(bool whole, __m256i lanes, const float* p) noexcept {
+  return whole ? _mm256_loadu_ps(p) : _mm256_maskload_ps(p, lanes);
+}
+LOL_ALWAYS_INLINE __m256i load_lanes_epi32(bool whole, __m256i lanes, const float* p) noexcept {
+  return whole ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p))
+               : _mm256_maskload_epi32(reinterpret_cast<const int*>(p), lanes);
+}
 
 // AVX-512's add_listed (above) on 8-float vectors: the same groups, the same bits.
 __attribute__((noinline)) void add_listed(float* sources, float* row_starts, const float* values,
@@ -1354,14 +1363,9 @@ __attribute__((noinline)) void add_listed(float* sources, float* row_starts, con
   int64_t groups = 0;
   for (int64_t e = 0; e < count; e += 8) {
     const __m256i valid = lanes_below(min_i64(8, count - e));
-    // Plain loads where all 8 are listed (as on AVX-512, load_lanes).
     const bool whole = count - e >= 8;
-    const __m256i source =
-        whole ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sources + e))
-              : _mm256_maskload_epi32(reinterpret_cast<const int*>(sources + e), valid);
-    const __m256i row_start =
-        whole ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row_starts + e))
-              : _mm256_maskload_epi32(reinterpret_cast<const int*>(row_starts + e), valid);
+    const __m256i source = load_lanes_epi32(whole, valid, sources + e);
+    const __m256i row_start = load_lanes_epi32(whole, valid, row_starts + e);
     const __m256i target = _mm256_add_epi32(
         row_start,
         _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(argcol),
@@ -1451,16 +1455,13 @@ LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzer
   lists.listed = at + __builtin_popcount(nonzero);
 }
 #else
-// The same on AVX2: the seeds at columns j .. j + 7, `live` the lanes inside the row (all of them
-// when Whole is true: then argrow is loaded plainly).
-template <class Whole>
+// The same on AVX2: the seeds at columns j .. j + 7, `live` the lanes inside the row (whole: all
+// of them).
 LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m256 v, int nonzero, const float* arg_row,
-                                    int64_t j, int64_t w, __m256i live, Whole) noexcept {
+                                    int64_t j, int64_t w, __m256i live, bool whole) noexcept {
   const __m256i order = compress_order(nonzero);
-  const __m256i arg = Whole::value
-                          ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(arg_row + j))
-                          : _mm256_maskload_epi32(reinterpret_cast<const int*>(arg_row + j), live);
-  const __m256i kw = _mm256_mullo_epi32(arg, _mm256_set1_epi32(static_cast<int32_t>(w)));
+  const __m256i kw = _mm256_mullo_epi32(load_lanes_epi32(whole, live, arg_row + j),
+                                        _mm256_set1_epi32(static_cast<int32_t>(w)));
   const __m256i column =
       _mm256_add_epi32(lane_indices(), _mm256_set1_epi32(static_cast<int32_t>(j)));
   const int64_t at = lists.listed;
@@ -1512,10 +1513,8 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
   auto list_row = [&](int64_t i) LOL_INLINE_LAMBDA {
     const float* row_seeds = seed + i * w;
     const float* arg_row = argrow + i * w;
-    // whole: every lane inside the row, loaded plainly (as on AVX-512, load_lanes).
-    auto list = [&](int64_t j, __m256i live, auto whole) LOL_INLINE_LAMBDA {
-      const __m256 v = decltype(whole)::value ? _mm256_loadu_ps(row_seeds + j)
-                                              : _mm256_maskload_ps(row_seeds + j, live);
+    auto list = [&](int64_t j, __m256i live, bool whole) LOL_INLINE_LAMBDA {
+      const __m256 v = load_lanes(whole, live, row_seeds + j);
       // Unordered: NaN counts as nonzero, as on AVX-512.
       const int nonzero = _mm256_movemask_ps(_mm256_and_ps(
           _mm256_cmp_ps(v, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_castsi256_ps(live)));
@@ -1524,8 +1523,8 @@ inline bool accumulate_listed(const float* argcol, const float* argrow, const fl
     };
     int64_t j = 0;
     for (; j + 8 <= w; j += 8)
-      list(j, _mm256_set1_epi32(-1), std::true_type{});
-    if (tail) list(j, lanes_below(tail), std::false_type{});
+      list(j, _mm256_set1_epi32(-1), true);
+    if (tail) list(j, lanes_below(tail), false);
   };
 #endif
   auto add = [&] {
