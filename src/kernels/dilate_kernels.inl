@@ -298,7 +298,11 @@ constexpr int64_t kRowChunk = 4;
 
 // Output vectors c0 .. c0 + kN - 1 of a row of `vectors` vectors (the last one has tail_lanes),
 // with vector c0 - 1 before them and, when kRightReal, vector c0 + kN after them (else they end
-// the row). offset: each range's first maximum, from the range's start, as a float.
+// the row). offset: each range's first maximum, from the range's start, as an int32 lane: its
+// additions, and the column's clamp at the end, are then integer operations, which run on all
+// four vector pipes of the Zen 5 machine, where the float compares, adds and max share two (the
+// indexed row pass, timed alone inside the loss at (32, 3, 64, 64), r = 4, took 0.93x; the same
+// bits).
 template <int64_t kRadius, bool kIndexed, int64_t kN, bool kRightReal>
 LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int64_t vectors,
                                               __mmask16 tail_lanes, float* out,
@@ -313,7 +317,8 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
   auto mask_of = [&](int64_t v) LOL_INLINE_LAMBDA {
     return v == vectors - 1 ? tail_lanes : static_cast<__mmask16>(0xffff);
   };
-  F m[kHave], offset[kIndexed ? kHave : 1];
+  F m[kHave];
+  __m512i offset[kIndexed ? kHave : 1];
   m[0] = c0 > 0 ? _mm512_loadu_ps(row + (c0 - 1) * V::width) : minus_inf;
   for (int64_t k = 1; k < kHave; ++k) {
     const int64_t v = c0 + k - 1;
@@ -322,6 +327,18 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
            : k == kN + 1 ? load_lanes(minus_inf, mask_of(v), row + v * V::width)
                          : _mm512_loadu_ps(row + v * V::width);
   }
+  const __m512i no_offset = _mm512_setzero_si512();
+  // Each lane's window starts at column c0 * 16 - r + lane (before the row near its start).
+  const __m512i first_column =
+      _mm512_add_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
+                       _mm512_set1_epi32(static_cast<int32_t>(c0 * V::width - kRadius)));
+  // The column of output vector k's window's first maximum, offset `off` into it, clamped to 0.
+  auto column_of = [&](int64_t k, __m512i off) LOL_INLINE_LAMBDA {
+    const __m512i column = _mm512_add_epi32(
+        off, _mm512_add_epi32(first_column,
+                              _mm512_set1_epi32(static_cast<int32_t>((k - 1) * V::width))));
+    return _mm512_castsi512_ps(_mm512_max_epi32(column, no_offset));
+  };
   // Every value of the windows +0 (E's flat parts): each window's first element, +0, and its
   // column, j - r clamped to 0, without the doubling. The lanes filled with -inf are left out.
   if constexpr (kIndexed) {
@@ -333,31 +350,24 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
       bits = _mm512_or_si512(bits, _mm512_maskz_mov_epi32(real, _mm512_castps_si512(m[k])));
     }
     if (_mm512_test_epi32_mask(bits, bits) == 0) {
-      const F first_column =
-          _mm512_add_ps(V::iota(), _mm512_set1_ps(static_cast<float>(c0 * V::width - kRadius)));
       for (int64_t k = 1; k <= kN; ++k) {
         const int64_t v = c0 + k - 1;
         const __mmask16 lanes =
             !kRightReal && k == kN ? tail_lanes : static_cast<__mmask16>(0xffff);
-        const F column =
-            _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width)));
-        store_lanes(col_out + v * V::width, lanes,
-                    _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
+        store_lanes(col_out + v * V::width, lanes, column_of(k, no_offset));
         store_lanes(out + v * V::width, lanes, zero);
       }
       return;
     }
-  }
-  if constexpr (kIndexed) {
     for (int64_t k = 0; k < kHave; ++k)
-      offset[k] = zero;
+      offset[k] = no_offset;
   }
   // The right candidate wins only when strictly greater; its offset is its own plus `distance`.
-  auto combine = [&](F& value, F& off, F right_value, F right_off,
-                     float distance) LOL_INLINE_LAMBDA {
+  auto combine = [&](F& value, __m512i& off, F right_value, __m512i right_off,
+                     int32_t distance) LOL_INLINE_LAMBDA {
     if constexpr (kIndexed) {
       const __mmask16 greater = _mm512_cmp_ps_mask(right_value, value, _CMP_GT_OQ);
-      off = _mm512_mask_add_ps(off, greater, right_off, _mm512_set1_ps(distance));
+      off = _mm512_mask_add_epi32(off, greater, right_off, _mm512_set1_epi32(distance));
       value = _mm512_max_ps(right_value, value);  // the blend by greater (window_max_four_indexed)
     } else {
       value = _mm512_max_ps(right_value, value);
@@ -372,12 +382,12 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
       const F next = k + 1 < kHave ? m[k + 1 < kHave ? k + 1 : k] : minus_inf;
       const F right = lanes_ahead<kShift>(m[k], next);
       if constexpr (kIndexed) {
-        const F next_off = k + 1 < kHave ? offset[k + 1 < kHave ? k + 1 : k] : zero;
+        const __m512i next_off = k + 1 < kHave ? offset[k + 1 < kHave ? k + 1 : k] : no_offset;
         combine(m[k], offset[k], right, lanes_ahead<kShift>(offset[k], next_off),
-                static_cast<float>(kShift));
+                static_cast<int32_t>(kShift));
       } else {
-        F unused = zero;
-        combine(m[k], unused, right, unused, 0.0f);
+        __m512i unused = no_offset;
+        combine(m[k], unused, right, unused, 0);
       }
     }
   };
@@ -385,24 +395,19 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
   if constexpr (kPower >= 4) level(std::integral_constant<int64_t, 2>{});
   if constexpr (kPower >= 8) level(std::integral_constant<int64_t, 4>{});
   if constexpr (kPower >= 16) level(std::integral_constant<int64_t, 8>{});
-  const F first_column =
-      _mm512_add_ps(V::iota(), _mm512_set1_ps(static_cast<float>(c0 * V::width - kRadius)));
   for (int64_t k = 1; k <= kN; ++k) {
     const int64_t v = c0 + k - 1;
     const __mmask16 lanes = !kRightReal && k == kN ? tail_lanes : static_cast<__mmask16>(0xffff);
     F value = lanes_ahead<V::width - kRadius>(m[k - 1], m[k]);
     const F right = lanes_ahead<V::width - kRightStart>(m[k - 1], m[k]);
     if constexpr (kIndexed) {
-      F off = lanes_ahead<V::width - kRadius>(offset[k - 1], offset[k]);
+      __m512i off = lanes_ahead<V::width - kRadius>(offset[k - 1], offset[k]);
       combine(value, off, right, lanes_ahead<V::width - kRightStart>(offset[k - 1], offset[k]),
-              static_cast<float>(kRadius - kRightStart));
-      const F column = _mm512_add_ps(
-          off, _mm512_add_ps(first_column, _mm512_set1_ps(static_cast<float>((k - 1) * V::width))));
-      store_lanes(col_out + v * V::width, lanes,
-                  _mm512_castsi512_ps(_mm512_cvttps_epi32(_mm512_max_ps(column, zero))));
+              static_cast<int32_t>(kRadius - kRightStart));
+      store_lanes(col_out + v * V::width, lanes, column_of(k, off));
     } else {
-      F unused = zero;
-      combine(value, unused, right, unused, 0.0f);
+      __m512i unused = no_offset;
+      combine(value, unused, right, unused, 0);
     }
     store_lanes(out + v * V::width, lanes, value);
   }

@@ -196,17 +196,22 @@ constexpr int64_t max_i64(int64_t a, int64_t b) noexcept {
 
 #ifdef LOL_TARGET_AVX512
 // AVX-512 alone (the rows kept in registers by E, its backward and the dilation's row pass):
-// lane l is lane l + kShift of cur, then next's (0 <= kShift <= 16), one valignd.
+// lane l is lane l + kShift of cur, then next's (0 <= kShift <= 16), one valignd; of floats or of
+// 32-bit integers.
 template <int64_t kShift>
-LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
+LOL_ALWAYS_INLINE __m512i lanes_ahead(__m512i cur, __m512i next) noexcept {
   if constexpr (kShift == 0) {
     return cur;
   } else if constexpr (kShift == 16) {
     return next;
   } else {
-    return _mm512_castsi512_ps(
-        _mm512_alignr_epi32(_mm512_castps_si512(next), _mm512_castps_si512(cur), kShift));
+    return _mm512_alignr_epi32(next, cur, kShift);
   }
+}
+template <int64_t kShift>
+LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
+  return _mm512_castsi512_ps(
+      lanes_ahead<kShift>(_mm512_castps_si512(cur), _mm512_castps_si512(next)));
 }
 
 // The lanes `lanes` of the vector at p (the others from `fill`, or left as they are in memory),
