@@ -329,9 +329,8 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
   }
   const __m512i no_offset = _mm512_setzero_si512();
   // Each lane's window starts at column c0 * 16 - r + lane (before the row near its start).
-  const __m512i first_column =
-      _mm512_add_epi32(_mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15),
-                       _mm512_set1_epi32(static_cast<int32_t>(c0 * V::width - kRadius)));
+  const __m512i first_column = _mm512_add_epi32(
+      lane_indices(), _mm512_set1_epi32(static_cast<int32_t>(c0 * V::width - kRadius)));
   // The column of output vector k's window's first maximum, offset `off` into it, clamped to 0.
   auto column_of = [&](int64_t k, __m512i off) LOL_INLINE_LAMBDA {
     const __m512i column = _mm512_add_epi32(
@@ -1292,7 +1291,7 @@ LOL_ALWAYS_INLINE void add_groups(const float* targets, const float* starts, con
 __attribute__((noinline)) void add_listed(float* sources, float* row_starts, const float* values,
                                           int64_t count, const float* argcol,
                                           float* grad) noexcept {
-  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i lane = lane_indices();
   __m512i previous = _mm512_set1_epi32(-1);  // no target
   int64_t groups = 0;
   for (int64_t e = 0; e < count; e += 16) {
@@ -1448,7 +1447,7 @@ inline SeedLists seed_lists(float* slots, const ListingLimits& limits, int64_t l
 LOL_ALWAYS_INLINE void list_nonzero(SeedLists& lists, __m512 v, __mmask16 nonzero,
                                     const float* arg_row, int64_t j, int64_t w,
                                     __mmask16 live) noexcept {
-  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512i lane = lane_indices();
   const __m512i kw = _mm512_mullo_epi32(load_lanes_epi32(live, arg_row + j),
                                         _mm512_set1_epi32(static_cast<int32_t>(w)));
   const __m512i column = _mm512_add_epi32(lane, _mm512_set1_epi32(static_cast<int32_t>(j)));

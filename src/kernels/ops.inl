@@ -208,6 +208,10 @@ LOL_ALWAYS_INLINE __m512i lanes_ahead(__m512i cur, __m512i next) noexcept {
     return _mm512_alignr_epi32(next, cur, kShift);
   }
 }
+// 0, 1, .. 15: each lane's index (the AVX2 twin is in dilate_kernels.inl).
+LOL_ALWAYS_INLINE __m512i lane_indices() noexcept {
+  return _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+}
 template <int64_t kShift>
 LOL_ALWAYS_INLINE __m512 lanes_ahead(__m512 cur, __m512 next) noexcept {
   return _mm512_castsi512_ps(
