@@ -336,7 +336,7 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
     const __m512i column = _mm512_add_epi32(
         off, _mm512_add_epi32(first_column,
                               _mm512_set1_epi32(static_cast<int32_t>((k - 1) * V::width))));
-    return _mm512_castsi512_ps(_mm512_max_epi32(column, no_offset));
+    return _mm512_castsi512_ps(_mm512_max_epi32(column, _mm512_setzero_si512()));  // column 0 up
   };
   // Every value of the windows +0 (E's flat parts): each window's first element, +0, and its
   // column, j - r clamped to 0, without the doubling. The lanes filled with -inf are left out.
