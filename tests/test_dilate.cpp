@@ -442,6 +442,46 @@ TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
   }
 }
 
+// On AVX-512, rows of four vectors (49 to 64 wide) without indices take r >= 32, where every
+// window reaches an end of its row, from in-vector prefix and suffix maxima
+// (dilate_rows_wide_four): at r = 32 as they are, beyond it through permutes and blends. Rows of
+// 49 (a last vector of 1), 50, 57, 63 and 64; r from 31 (van Herk on the transposed plane) to 64
+// and beyond (clipped to w - 1); 12 rows, where the column pass is van Herk too.
+TEST(DilateWideFour, RowsOfFourVectorsMatchBruteForceBitwise) {
+  const Dims planes[] = {{1, 1, 3, 49}, {2, 1, 2, 50}, {1, 1, 3, 57},
+                         {1, 1, 2, 63}, {1, 1, 3, 64}, {1, 2, 12, 64}};
+  for (const Dims& d : planes) {
+    for (const Kind kind : {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::neg_inf,
+                            Kind::all_neg_inf, Kind::mostly_zero}) {
+      ExpectBitwiseAtRadii(
+          d, kind, static_cast<uint32_t>(d.height * 4409 + d.width + static_cast<int>(kind)),
+          {31, 32, 33, 40, 47, 48, 49, 56, 62, 63, 64, 70});
+    }
+  }
+  // Planes whose rows all rise to their last column, or all fall from their first, so that each
+  // window's maximum is at one of its ends and every lane of P and S differs from its neighbours:
+  // a lane taken one column off gives another value.
+  for (const Dims& d : planes) {
+    for (const bool rising : {true, false}) {
+      std::vector<float> a(static_cast<size_t>(Count(d)));
+      for (size_t k = 0; k < a.size(); ++k) {
+        const int64_t row = static_cast<int64_t>(k) / d.width;
+        const int64_t column = static_cast<int64_t>(k) % d.width;
+        a[k] = static_cast<float>(rising ? column : d.width - column) +
+               0.25f * static_cast<float>(row % d.height);
+      }
+      const std::vector<float> grad_out = MakeSeed(d, 5);
+      for (const int32_t r : {32, 33, 40, 47, 48, 62, 63}) {
+        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) +
+                     (rising ? ", rising" : ", falling") + ", radius " + std::to_string(r));
+        const Reference ref = RefDilate(d, a, r, grad_out);
+        const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
+        ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
+      }
+    }
+  }
+}
+
 // Planes of 2^20 pixels or more (and 512 or more wide) roll their direct scans up to r = 5
 // (kDirectMaxRadiusValuesHuge; on AVX-512 r = 1 only, with the direct column pass up to r = 5),
 // and van Herk takes over from r = 6; with indices (the backward's forward pass) the direct scans

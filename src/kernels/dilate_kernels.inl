@@ -579,6 +579,91 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
   }
 }
 
+// The row pass in registers without indices for rows of four vectors (49 to 64 wide, DIAMOND's
+// frames are 64) and r >= 32, where every window [j - r, j + r] reaches an end of the row: out[j]
+// is P[j + r], the first maximum of columns 0 .. j + r, where j + r < w, and otherwise
+// S[max(0, j - r)], that of columns j - r .. w - 1 (lanes beyond the row are -inf, which leaves
+// both as they are, so P past the row's end and S before its start are the row's maximum). That
+// takes P only in columns 32 .. 63 and S only in 0 .. 31: in-vector prefix maxima of vectors 2 and
+// 3 and suffix maxima of 0 and 1 (four valignd and four max each), joined with the maxima of the
+// vectors before or after them. (+) keeps the earlier operand on ties, as everywhere: the first
+// maximum, the same bits as van Herk on the transposed plane, without its two transposes. At
+// r = 32 the outputs are those four vectors as they are; at r = 33 .. 63 each output vector takes
+// its lanes of P and of S by a two-source permute and a blend.
+template <bool kHalf>
+void dilate_rows_wide_four(const float* a, int64_t h, int64_t w, int64_t r, float* t_out,
+                           int64_t t_stride) noexcept {
+  using F = __m512;
+  using I = __m512i;
+  static_assert(kRowChunk == 4, "rows of four vectors");
+  const int64_t tail = w - 3 * V::width;  // 1 .. 16 columns in the last vector
+  const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
+  const F minus_inf = _mm512_set1_ps(kMinusInf);
+  auto join = [](F earlier, F later) LOL_INLINE_LAMBDA { return _mm512_max_ps(later, earlier); };
+  auto prefix = [&](F x) LOL_INLINE_LAMBDA {  // lane l: the first maximum of lanes 0 .. l
+    x = join(lanes_ahead<V::width - 1>(minus_inf, x), x);
+    x = join(lanes_ahead<V::width - 2>(minus_inf, x), x);
+    x = join(lanes_ahead<V::width - 4>(minus_inf, x), x);
+    return join(lanes_ahead<V::width - 8>(minus_inf, x), x);
+  };
+  auto suffix = [&](F x) LOL_INLINE_LAMBDA {  // lane l: the first maximum of lanes l .. 15
+    x = join(x, lanes_ahead<1>(x, minus_inf));
+    x = join(x, lanes_ahead<2>(x, minus_inf));
+    x = join(x, lanes_ahead<4>(x, minus_inf));
+    return join(x, lanes_ahead<8>(x, minus_inf));
+  };
+  const I last_lane = _mm512_set1_epi32(V::width - 1);
+  // Output vector k's lanes of P (from P2, P3) and of S (from S0, S1), and which lanes take P.
+  I from_p[kRowChunk], from_s[kRowChunk];
+  __mmask16 takes_p[kRowChunk];
+  for (int64_t k = 0; k < kRowChunk; ++k) {
+    const I j = _mm512_add_epi32(lane_indices(), _mm512_set1_epi32(static_cast<int>(k * V::width)));
+    const I radius = _mm512_set1_epi32(static_cast<int>(r));
+    from_p[k] = _mm512_sub_epi32(
+        _mm512_min_epi32(_mm512_add_epi32(j, radius), _mm512_set1_epi32(4 * V::width - 1)),
+        _mm512_set1_epi32(2 * V::width));
+    from_s[k] = _mm512_max_epi32(_mm512_sub_epi32(j, radius), _mm512_setzero_si512());
+    takes_p[k] = _mm512_cmplt_epi32_mask(_mm512_add_epi32(j, radius),
+                                         _mm512_set1_epi32(static_cast<int>(w)));
+  }
+  for (int64_t i = 0; i < h; ++i) {
+    const float* row = a + i * w;
+    float* out = t_out + i * t_stride;
+    const F suffix0 = suffix(_mm512_loadu_ps(row));
+    const F suffix1 = suffix(_mm512_loadu_ps(row + V::width));
+    const F prefix2 = prefix(_mm512_loadu_ps(row + 2 * V::width));
+    const F prefix3 = prefix(load_lanes(minus_inf, tail_lanes, row + 3 * V::width));
+    // The first maxima of columns 0 .. 31 and of 32 .. 63, in every lane.
+    const F max01 = _mm512_broadcastss_ps(_mm512_castps512_ps128(join(suffix0, suffix1)));
+    const F max23 = _mm512_permutexvar_ps(last_lane, join(prefix2, prefix3));
+    const F s1 = join(suffix1, max23);
+    const F s0 = join(suffix0, _mm512_broadcastss_ps(_mm512_castps512_ps128(s1)));
+    const F p2 = join(max01, prefix2);
+    const F p3 = join(_mm512_permutexvar_ps(last_lane, p2), prefix3);
+    if constexpr (kHalf) {
+      _mm512_storeu_ps(out, p2);
+      _mm512_storeu_ps(out + V::width, p3);
+      _mm512_storeu_ps(out + 2 * V::width, s0);
+      store_lanes(out + 3 * V::width, tail_lanes, s1);
+    } else {
+      for (int64_t k = 0; k < kRowChunk; ++k) {
+        // Most output vectors take only P or only S (all but one at r >= 48): branches the same
+        // for every row of the plane.
+        F v;
+        if (takes_p[k] == 0) {
+          v = _mm512_permutex2var_ps(s0, from_s[k], s1);
+        } else if (takes_p[k] == 0xffff) {
+          v = _mm512_permutex2var_ps(p2, from_p[k], p3);
+        } else {
+          v = _mm512_mask_blend_ps(takes_p[k], _mm512_permutex2var_ps(s0, from_s[k], s1),
+                                   _mm512_permutex2var_ps(p2, from_p[k], p3));
+        }
+        store_lanes(out + k * V::width, k == kRowChunk - 1 ? tail_lanes : __mmask16{0xffff}, v);
+      }
+    }
+  }
+}
+
 // Calls dilate_rows_in_registers for r in [1, kInRegistersMaxRadius].
 template <int64_t kRadius = 1>
 void dilate_rows_in_registers_at(int64_t r, const float* a, int64_t h, int64_t w, float* t,
@@ -1151,6 +1236,12 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
     dilate_rows_in_registers_at(rh, a, h, w, t, t_stride, argcol);
   } else if (!want_index && rh <= kStreamingMaxRadius && w >= kStreamingMinWidth) {
     dilate_rows_streaming_at(rh, a, h, w, t, t_stride);
+  } else if (!want_index && rh >= 2 * V::width && w > 3 * V::width && w <= 4 * V::width) {
+    if (rh == 2 * V::width) {
+      dilate_rows_wide_four<true>(a, h, w, rh, t, t_stride);
+    } else {
+      dilate_rows_wide_four<false>(a, h, w, rh, t, t_stride);
+    }
 #endif
   } else if (rh <= direct_max) {
     dilate_rows_direct(a, h, w, rh, t, argcol, rows);
