@@ -1237,6 +1237,8 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   } else if (!want_index && rh <= kStreamingMaxRadius && w >= kStreamingMinWidth) {
     dilate_rows_streaming_at(rh, a, h, w, t, t_stride);
   } else if (!want_index && rh >= 2 * V::width && w > 3 * V::width && w <= 4 * V::width) {
+    // Rows of four vectors at r >= 32: every window reaches an end of its row (lol_dilate of a
+    // 64 x 64 plane took 0.72-0.81x at r = 32 against the transposes and van Herk below).
     if (rh == 2 * V::width) {
       dilate_rows_wide_four<true>(a, h, w, rh, t, t_stride);
     } else {
