@@ -442,6 +442,16 @@ TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
   }
 }
 
+// On planes of 2^18 pixels or more (kStreamingShiftsMinPixels) the streamed row pass makes its
+// windows of 4 by in-vector shifts, not by loads of the row: three rows of 87,382 (a last vector
+// of 6), so that the reference's cost stays small.
+TEST(DilateStreaming, LargePlanesMatchBruteForceBitwise) {
+  const Dims d{1, 1, 3, 87382};
+  for (const Kind kind : {Kind::random, Kind::signed_zero, Kind::neg_inf}) {
+    ExpectBitwiseAtRadii(d, kind, 29 + static_cast<uint32_t>(kind), {16, 32, 33, 63});
+  }
+}
+
 // On AVX-512, rows of four vectors (49 to 64 wide) without indices take r >= 32, where every
 // window reaches an end of its row, from in-vector prefix and suffix maxima
 // (dilate_rows_wide_four): at r = 32 as they are, beyond it through permutes and blends. Rows of

@@ -473,8 +473,8 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
 // m_P[j + r - P + 1] from the last few m_P vectors. Every running value starts as -inf, which is
 // what each of them holds before the row (their ranges end before column 0 at t = 0).
 template <int64_t kRadius>
-void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
-                           int64_t t_stride) noexcept {
+void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, int64_t t_stride,
+                           bool m4_from_loads) noexcept {
   using F = __m512;
   constexpr int64_t kTaps = 2 * kRadius + 1;
   static_assert(kTaps >= 32 && kTaps < 128, "windows of 33 .. 127 taps");
@@ -535,7 +535,10 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
     };
     // The same step inside the row, where vector t - 1 is whole: m_4 of t - 2 straight from four
     // loads of the row (one float apart) instead of two levels of in-vector shifts, which share
-    // the vector pipes with the max. x_prev and m2_prev are not kept up to date by it.
+    // the vector pipes with the max. x_prev and m2_prev are not kept up to date by it. Only on
+    // planes whose rows come from L2 or nearer (m4_from_loads): beyond, where each load waits
+    // for memory, the shifts are faster (stop 44: lol_dilate at 1024 x 1024, r = 16 and 32,
+    // 0.73-0.81x with the shifts; at 256 x 256 1.02-1.05x).
     auto step_in_row = [&](int64_t t) LOL_INLINE_LAMBDA {
       const float* p = row + (t - 2) * V::width;
       step_from_m4(join(join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1)),
@@ -557,10 +560,21 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out,
     for (int64_t t = 0; t < kLag; ++t)
       step(_mm512_loadu_ps(row + t * V::width));
     int64_t k = 0;
+    auto inside = [&](auto from_loads) LOL_INLINE_LAMBDA {
 #pragma GCC unroll 4
-    for (; k + kLag + 1 < vectors; ++k) {
-      step_in_row(k + kLag);
-      output(k, 0xffff);
+      for (; k + kLag + 1 < vectors; ++k) {
+        if constexpr (decltype(from_loads)::value) {
+          step_in_row(k + kLag);
+        } else {
+          step(_mm512_loadu_ps(row + (k + kLag) * V::width));
+        }
+        output(k, 0xffff);
+      }
+    };
+    if (m4_from_loads) {
+      inside(std::true_type{});
+    } else {
+      inside(std::false_type{});
     }
     // What the steps after the loop take from the one before: vector t - 1 and m_2 of t - 2, for
     // t = vectors - 1 (vectors - 2 is whole, and at least kLag + 1).
@@ -681,10 +695,10 @@ void dilate_rows_in_registers_at(int64_t r, const float* a, int64_t h, int64_t w
 
 template <int64_t kRadius = kInRegistersMaxRadius + 1>
 void dilate_rows_streaming_at(int64_t r, const float* a, int64_t h, int64_t w, float* t,
-                              int64_t t_stride) noexcept {
+                              int64_t t_stride, bool m4_from_loads) noexcept {
   if constexpr (kRadius <= kStreamingMaxRadius) {
-    if (r == kRadius) return dilate_rows_streaming<kRadius>(a, h, w, t, t_stride);
-    dilate_rows_streaming_at<kRadius + 1>(r, a, h, w, t, t_stride);
+    if (r == kRadius) return dilate_rows_streaming<kRadius>(a, h, w, t, t_stride, m4_from_loads);
+    dilate_rows_streaming_at<kRadius + 1>(r, a, h, w, t, t_stride, m4_from_loads);
   } else {
     __builtin_trap();
   }
@@ -1235,7 +1249,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
   } else if (rh <= kInRegistersMaxRadius && (!want_index || w < kFloatIndexLimit)) {
     dilate_rows_in_registers_at(rh, a, h, w, t, t_stride, argcol);
   } else if (!want_index && rh <= kStreamingMaxRadius && w >= kStreamingMinWidth) {
-    dilate_rows_streaming_at(rh, a, h, w, t, t_stride);
+    dilate_rows_streaming_at(rh, a, h, w, t, t_stride, h * w < kStreamingShiftsMinPixels);
   } else if (!want_index && rh >= 2 * V::width && w > 3 * V::width && w <= 4 * V::width) {
     // Rows of four vectors at r >= 32: every window reaches an end of its row (lol_dilate of a
     // 64 x 64 plane took 0.72-0.81x at r = 32 against the transposes and van Herk below).

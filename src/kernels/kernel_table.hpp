@@ -78,6 +78,12 @@ inline constexpr int64_t kInRegistersMaxRadius = 15;
 // last steps unrolled since, another 0.79-0.88x at 256 x 256 from r = 16 to 48.
 inline constexpr int64_t kStreamingMaxRadius = 63;
 inline constexpr int64_t kStreamingMinWidth = 256;
+// On planes of at least this many pixels (1 MB, this machine's L2) the streamed row pass makes
+// its windows of 4 from in-vector shifts instead of four loads of the row, one float apart: its
+// loads are what waits there (lol_dilate of one plane, dlmopen pairs, both orders, r = 32:
+// 0.73-0.81x at 1024 x 1024, 0.77-0.80x at 256 x 4096, 0.87-0.91x at 4096 x 256, 0.78-0.80x at
+// 2048 x 2048, 0.96-0.99x at 512 x 512; at 256 x 256 the shifts took 1.02-1.05x).
+inline constexpr int64_t kStreamingShiftsMinPixels = int64_t{1} << 18;
 inline constexpr int64_t kHugePlanePixels = int64_t{1} << 20;
 // Planes of at least this many pixels (512 KB of row maxima, half of this machine's L2) dilate
 // rolling, row by row, when both passes are direct and no indices are wanted: their row maxima
