@@ -469,9 +469,10 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
 // Iteration t loads vector t (-inf beyond the row) and takes each doubling a step further on the
 // vectors before it: m_2 of t - 1, m_4 of t - 2, m_8 of t - 3, m_16 of t - 4 (in-vector shifts),
 // then m_32 of t - 5 = m_16 of t - 5 (+) m_16 of t - 4, and m_64 of t - 7 = m_32 of t - 7 (+)
-// m_32 of t - 5 (whole vectors). Output vector k, once m_P of k is made, is m_P[j - r] (+)
-// m_P[j + r - P + 1] from the last few m_P vectors. Every running value starts as -inf, which is
-// what each of them holds before the row (their ranges end before column 0 at t = 0).
+// m_32 of t - 5 (whole vectors). Output vector k, once the m_P it takes are made, is
+// m_P[j - r] (+) m_P[j + r - P + 1] from the last few m_P vectors. Every running value starts as
+// -inf, which is what each of them holds before the row (their ranges end before column 0 at t =
+// 0).
 template <int64_t kRadius>
 void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, int64_t t_stride,
                            bool m4_from_loads) noexcept {
@@ -479,21 +480,27 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
   constexpr int64_t kTaps = 2 * kRadius + 1;
   static_assert(kTaps >= 32 && kTaps < 128, "windows of 33 .. 127 taps");
   constexpr int64_t kPower = kTaps >= 64 ? 64 : 32;
-  constexpr int64_t kLag = kPower == 64 ? 7 : 5;  // m_P of vector t - kLag is made at t
+  constexpr int64_t kDepth = kPower == 64 ? 7 : 5;  // m_P of vector t - kDepth is made at t
   constexpr int64_t kRightStart = kPower - 1 - kRadius;
   constexpr int64_t kLeftVectors = kRadius / V::width, kLeftLanes = kRadius % V::width;
   constexpr int64_t kRightVectors = kRightStart / V::width, kRightLanes = kRightStart % V::width;
-  constexpr int64_t kRing = kLeftVectors + 2;  // m_P of k - kLeftVectors - 1 .. k
   static_assert(kRightVectors <= kLeftVectors, "the right range starts no earlier");
+  // Output k takes m_P of vectors k - kLeftVectors - 1 .. k - kRightVectors: it is made at step
+  // k + kLag, as soon as the last of those is (r = 32 .. 47: a step sooner than m_P of k itself,
+  // so a row takes one step fewer).
+  constexpr int64_t kLag = kDepth - kRightVectors;
+  constexpr int64_t kRing = kLeftVectors + 2 - kRightVectors;
   const int64_t vectors = (w + V::width - 1) / V::width;
   const int64_t tail = w - (vectors - 1) * V::width;
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
   static_assert(kStreamingMinWidth > (kLag + 1) * V::width, "a row outlasts the first steps");
   const F minus_inf = _mm512_set1_ps(kMinusInf);
   auto join = [](F earlier, F later) LOL_INLINE_LAMBDA { return _mm512_max_ps(later, earlier); };
-  // Lanes from `back` vectors and `lanes` lanes before vector k's (ring[kRing - 1] is k's).
+  // Lanes from `back` vectors and `lanes` lanes before vector k's (ring[kRing - 1] is that of
+  // k - kRightVectors).
   auto before = [](const F* ring, auto vectors_back, auto lanes_back) LOL_INLINE_LAMBDA {
-    constexpr int64_t kBack = decltype(vectors_back)::value, kLanes = decltype(lanes_back)::value;
+    constexpr int64_t kBack = decltype(vectors_back)::value - kRightVectors;
+    constexpr int64_t kLanes = decltype(lanes_back)::value;
     if constexpr (kLanes == 0) {
       return ring[kRing - 1 - kBack];
     } else {
@@ -508,14 +515,14 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     F ring[kRing];
     for (int64_t r = 0; r < kRing; ++r)
       ring[r] = minus_inf;
-    // Vector t in (x; -inf beyond the row), m_P of t - kLag into the ring.
-    // The steps from m_4 of vector t - 2 on: m_8 of t - 3 .. m_P of t - kLag, into the ring.
+    // Vector t in (x; -inf beyond the row), m_P of t - kDepth into the ring.
+    // The steps from m_4 of vector t - 2 on: m_8 of t - 3 .. m_P of t - kDepth, into the ring.
     auto step_from_m4 = [&](F m4) LOL_INLINE_LAMBDA {
       const F m8 = join(m4_prev, lanes_ahead<4>(m4_prev, m4));   // t - 3
       const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));  // t - 4
       const F m32_now = join(m16_prev, m16);                     // t - 5
       m4_prev = m4, m8_prev = m8, m16_prev = m16;
-      F made;  // m_P of vector t - kLag
+      F made;  // m_P of vector t - kDepth
       if constexpr (kPower == 32) {
         made = m32_now;
       } else {
