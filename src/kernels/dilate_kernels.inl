@@ -281,6 +281,12 @@ inline void dilate_rows_direct(const float* a, int64_t h, int64_t w, int64_t r, 
 }
 
 #ifdef LOL_TARGET_AVX512
+// The first maximum of two ranges in order, lane by lane: `later` only where strictly greater
+// (maxps returns its second operand on ties), so that +0 and -0 keep the direct scan's tie rule.
+LOL_ALWAYS_INLINE __m512 join_in_order(__m512 earlier, __m512 later) noexcept {
+  return _mm512_max_ps(later, earlier);
+}
+
 // The row pass in registers (AVX-512), 1 <= r <= kInRegistersMaxRadius: each row's vectors are
 // loaded once, and a window's taps come from the lanes of the vectors beside it by valignd,
 // without van Herk's transposes or the direct scan's reloads. Windows double: m_1 = a, and
@@ -495,7 +501,7 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
   static_assert(kStreamingMinWidth > (kLag + 1) * V::width, "a row outlasts the first steps");
   const F minus_inf = _mm512_set1_ps(kMinusInf);
-  auto join = [](F earlier, F later) LOL_INLINE_LAMBDA { return _mm512_max_ps(later, earlier); };
+  auto join = join_in_order;
   // Lanes from `back` vectors and `lanes` lanes before vector k's (ring[kRing - 1] is that of
   // k - kRightVectors).
   auto before = [](const F* ring, auto vectors_back, auto lanes_back) LOL_INLINE_LAMBDA {
@@ -620,7 +626,7 @@ void dilate_rows_wide_four(const float* a, int64_t h, int64_t w, int64_t r, floa
   const int64_t tail = w - 3 * V::width;  // 1 .. 16 columns in the last vector
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
   const F minus_inf = _mm512_set1_ps(kMinusInf);
-  auto join = [](F earlier, F later) LOL_INLINE_LAMBDA { return _mm512_max_ps(later, earlier); };
+  auto join = join_in_order;
   auto prefix = [&](F x) LOL_INLINE_LAMBDA {  // lane l: the first maximum of lanes 0 .. l
     x = join(lanes_ahead<V::width - 1>(minus_inf, x), x);
     x = join(lanes_ahead<V::width - 2>(minus_inf, x), x);
@@ -634,12 +640,13 @@ void dilate_rows_wide_four(const float* a, int64_t h, int64_t w, int64_t r, floa
     return join(x, lanes_ahead<8>(x, minus_inf));
   };
   const I last_lane = _mm512_set1_epi32(V::width - 1);
-  // Output vector k's lanes of P (from P2, P3) and of S (from S0, S1), and which lanes take P.
+  // Beyond r = 32: output vector k's lanes of P (from P2, P3) and of S (from S0, S1), and which
+  // lanes take P.
   I from_p[kRowChunk], from_s[kRowChunk];
   __mmask16 takes_p[kRowChunk];
-  for (int64_t k = 0; k < kRowChunk; ++k) {
+  const I radius = _mm512_set1_epi32(static_cast<int>(r));
+  for (int64_t k = 0; !kHalf && k < kRowChunk; ++k) {
     const I j = _mm512_add_epi32(lane_indices(), _mm512_set1_epi32(static_cast<int>(k * V::width)));
-    const I radius = _mm512_set1_epi32(static_cast<int>(r));
     from_p[k] = _mm512_sub_epi32(
         _mm512_min_epi32(_mm512_add_epi32(j, radius), _mm512_set1_epi32(4 * V::width - 1)),
         _mm512_set1_epi32(2 * V::width));
