@@ -394,19 +394,24 @@ std::string SweepName(const ::testing::TestParamInfo<SweepCase>& info) {
 INSTANTIATE_TEST_SUITE_P(Dilate, DilateSweep, ::testing::ValuesIn(SweepCases()), SweepName);
 
 // The library's forward and backward (NCHW, one thread) against the reference, bit for bit, on
-// data of `kind` at each radius.
-void ExpectBitwiseAtRadii(const Dims& d, Kind kind, uint32_t seed,
-                          const std::vector<int32_t>& radii) {
-  const std::vector<float> a = MakeData(d, kind, seed);
-  const std::vector<float> grad_out = MakeSeed(d, seed + 1);
+// the data a (named `label` in failures) at each radius.
+void ExpectBitwiseOnData(const Dims& d, const std::vector<float>& a, const std::string& label,
+                         uint32_t seed, const std::vector<int32_t>& radii) {
+  const std::vector<float> grad_out = MakeSeed(d, seed);
   for (const int32_t r : radii) {
-    SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " +
-                 KindName(kind) + ", radius " + std::to_string(r));
+    SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) + ", " + label +
+                 ", radius " + std::to_string(r));
     const Reference ref = RefDilate(d, a, r, grad_out);
     const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
     ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
     ASSERT_TRUE(SameBits(d, ref.grad_a, got.grad_a)) << "backward";
   }
+}
+
+// The same on data of `kind`.
+void ExpectBitwiseAtRadii(const Dims& d, Kind kind, uint32_t seed,
+                          const std::vector<int32_t>& radii) {
+  ExpectBitwiseOnData(d, MakeData(d, kind, seed), KindName(kind), seed + 1, radii);
 }
 
 // Planes of 2^17 pixels or more dilate without indices rolling, row by row (kRollingMinPixels in
@@ -480,14 +485,7 @@ TEST(DilateWideFour, RowsOfFourVectorsMatchBruteForceBitwise) {
         a[k] = static_cast<float>(rising ? column : d.width - column) +
                0.25f * static_cast<float>(row % d.height);
       }
-      const std::vector<float> grad_out = MakeSeed(d, 5);
-      for (const int32_t r : {32, 33, 40, 47, 48, 62, 63}) {
-        SCOPED_TRACE(std::to_string(d.height) + " x " + std::to_string(d.width) +
-                     (rising ? ", rising" : ", falling") + ", radius " + std::to_string(r));
-        const Reference ref = RefDilate(d, a, r, grad_out);
-        const Reference got = RunLibrary(d, a, r, grad_out, lol::Layout::nchw, 1);
-        ASSERT_TRUE(SameBits(d, ref.out, got.out)) << "forward";
-      }
+      ExpectBitwiseOnData(d, a, rising ? "rising" : "falling", 5, {32, 33, 40, 47, 48, 62, 63});
     }
   }
 }

@@ -373,9 +373,9 @@ LOL_ALWAYS_INLINE void row_chunk_in_registers(const float* row, int64_t c0, int6
     if constexpr (kIndexed) {
       const __mmask16 greater = _mm512_cmp_ps_mask(right_value, value, _CMP_GT_OQ);
       off = _mm512_mask_add_epi32(off, greater, right_off, _mm512_set1_epi32(distance));
-      value = _mm512_max_ps(right_value, value);  // the blend by greater (window_max_four_indexed)
+      value = join_in_order(value, right_value);  // the blend by greater (window_max_four_indexed)
     } else {
-      value = _mm512_max_ps(right_value, value);
+      value = join_in_order(value, right_value);
       (void)off, (void)right_off, (void)distance;
     }
   };
