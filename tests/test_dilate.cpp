@@ -453,7 +453,7 @@ TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
 TEST(DilateStreaming, LargePlanesMatchBruteForceBitwise) {
   const Dims d{1, 1, 3, 87382};
   for (const Kind kind : {Kind::random, Kind::signed_zero, Kind::neg_inf}) {
-    ExpectBitwiseAtRadii(d, kind, 29 + static_cast<uint32_t>(kind), {16, 32, 33, 63});
+    ExpectBitwiseAtRadii(d, kind, 29 + static_cast<uint32_t>(kind), {16, 32, 33, 48, 63});
   }
 }
 

@@ -491,11 +491,20 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
   constexpr int64_t kLeftVectors = kRadius / V::width, kLeftLanes = kRadius % V::width;
   constexpr int64_t kRightVectors = kRightStart / V::width, kRightLanes = kRightStart % V::width;
   static_assert(kRightVectors <= kLeftVectors, "the right range starts no earlier");
+  // r a multiple of 16 (16, 32, 48; q = r / 16): the window [j - r, j + r] is ranges of R taps
+  // that start on whole vectors, m_R of vectors k - q, k - q + R / 16, .., k + q - R / 16 (R = 16
+  // for q = 1, else 32), then column j + r alone, lane for lane vector k + q of the row: no m_64,
+  // no shift for the output, and one step fewer per row. Vector k + q is taken from the registers
+  // (stop 44 loaded it again, a fifth load a step, and the pass took 1.05-1.16x).
+  constexpr bool kWhole = kLeftLanes == 0;
+  constexpr int64_t kRangeVectors = kLeftVectors == 1 ? 1 : 2;  // R / 16
   // Output k takes m_P of vectors k - kLeftVectors - 1 .. k - kRightVectors: it is made at step
   // k + kLag, as soon as the last of those is (r = 32 .. 47: a step sooner than m_P of k itself,
-  // so a row takes one step fewer).
-  constexpr int64_t kLag = kDepth - kRightVectors;
-  constexpr int64_t kRing = kLeftVectors + 2 - kRightVectors;
+  // so a row takes one step fewer). Whole: m_R of k + q - R / 16, made at step k + q + 3, and
+  // vector k + q of the row, three steps old by then.
+  constexpr int64_t kLag = kWhole ? kLeftVectors + 3 : kDepth - kRightVectors;
+  constexpr int64_t kRing =
+      kWhole ? 2 * kLeftVectors - (kRangeVectors == 1 ? 0 : 1) : kLeftVectors + 2 - kRightVectors;
   const int64_t vectors = (w + V::width - 1) / V::width;
   const int64_t tail = w - (vectors - 1) * V::width;
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
@@ -517,6 +526,8 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     const float* row = a + i * w;
     float* out = t_out + i * t_stride;
     F x_prev = minus_inf, m2_prev = minus_inf, m4_prev = minus_inf, m8_prev = minus_inf;
+    // Whole: vectors t - 2 and t - 3 of the row before step t, and t - 3 for its output.
+    F x_back2 = minus_inf, x_back3 = minus_inf, x_right = minus_inf;
     F m16_prev = minus_inf, m32[2] = {minus_inf, minus_inf};  // m_32 of t - 6, t - 7
     F ring[kRing];
     for (int64_t r = 0; r < kRing; ++r)
@@ -528,8 +539,10 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
       const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));  // t - 4
       const F m32_now = join(m16_prev, m16);                     // t - 5
       m4_prev = m4, m8_prev = m8, m16_prev = m16;
-      F made;  // m_P of vector t - kDepth
-      if constexpr (kPower == 32) {
+      F made;  // m_P of vector t - kDepth (whole: m_R of t - 3 - R / 16)
+      if constexpr (kWhole && kRangeVectors == 1) {
+        made = m16;
+      } else if constexpr (kPower == 32 || kWhole) {
         made = m32_now;
       } else {
         made = join(m32[1], m32_now);  // m_32 of t - 7 and of t - 5
@@ -543,6 +556,7 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     auto step = [&](F x) LOL_INLINE_LAMBDA {
       const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));     // vector t - 1
       const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));  // t - 2
+      x_right = x_back3, x_back3 = x_back2, x_back2 = x_prev;
       x_prev = x, m2_prev = m2;
       step_from_m4(m4);
     };
@@ -554,10 +568,19 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     // 0.73-0.81x with the shifts; at 256 x 256 1.02-1.05x).
     auto step_in_row = [&](int64_t t) LOL_INLINE_LAMBDA {
       const float* p = row + (t - 2) * V::width;
-      step_from_m4(join(join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1)),
+      const F x_t2 = _mm512_loadu_ps(p);
+      x_right = x_back3, x_back3 = x_t2;  // x_back2 is not kept up to date either
+      step_from_m4(join(join(x_t2, _mm512_loadu_ps(p + 1)),
                         join(_mm512_loadu_ps(p + 2), _mm512_loadu_ps(p + 3))));
     };
     auto output = [&](int64_t k, __mmask16 lanes) LOL_INLINE_LAMBDA {
+      if constexpr (kWhole) {
+        F window = ring[0];
+        for (int64_t range = kRangeVectors; range < kRing; range += kRangeVectors)
+          window = join(window, ring[range]);
+        store_lanes(out + k * V::width, lanes, join(window, x_right));
+        return;
+      }
       const F left = before(ring, std::integral_constant<int64_t, kLeftVectors>{},
                             std::integral_constant<int64_t, kLeftLanes>{});
       const F right = before(ring, std::integral_constant<int64_t, kRightVectors>{},
@@ -592,6 +615,8 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     // What the steps after the loop take from the one before: vector t - 1 and m_2 of t - 2, for
     // t = vectors - 1 (vectors - 2 is whole, and at least kLag + 1).
     x_prev = _mm512_loadu_ps(row + (vectors - 2) * V::width);
+    x_back2 = _mm512_loadu_ps(row + (vectors - 3) * V::width);
+    x_back3 = _mm512_loadu_ps(row + (vectors - 4) * V::width);
     {
       const float* p = row + (vectors - 3) * V::width;
       m2_prev = join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1));
