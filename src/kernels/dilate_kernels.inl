@@ -503,8 +503,9 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
   // so a row takes one step fewer). Whole: m_R of k + q - R / 16, made at step k + q + 3, and
   // vector k + q of the row, three steps old by then.
   constexpr int64_t kLag = kWhole ? kLeftVectors + 3 : kDepth - kRightVectors;
+  // Whole: m_R of k - q .. k + q - R / 16.
   constexpr int64_t kRing =
-      kWhole ? 2 * kLeftVectors - (kRangeVectors == 1 ? 0 : 1) : kLeftVectors + 2 - kRightVectors;
+      kWhole ? 2 * kLeftVectors - kRangeVectors + 1 : kLeftVectors + 2 - kRightVectors;
   const int64_t vectors = (w + V::width - 1) / V::width;
   const int64_t tail = w - (vectors - 1) * V::width;
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
@@ -556,7 +557,7 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     auto step = [&](F x) LOL_INLINE_LAMBDA {
       const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));     // vector t - 1
       const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));  // t - 2
-      x_right = x_back3, x_back3 = x_back2, x_back2 = x_prev;
+      if constexpr (kWhole) x_right = x_back3, x_back3 = x_back2, x_back2 = x_prev;
       x_prev = x, m2_prev = m2;
       step_from_m4(m4);
     };
@@ -569,7 +570,7 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     auto step_in_row = [&](int64_t t) LOL_INLINE_LAMBDA {
       const float* p = row + (t - 2) * V::width;
       const F x_t2 = _mm512_loadu_ps(p);
-      x_right = x_back3, x_back3 = x_t2;  // x_back2 is not kept up to date either
+      if constexpr (kWhole) x_right = x_back3, x_back3 = x_t2;  // nor x_back2
       step_from_m4(join(join(x_t2, _mm512_loadu_ps(p + 1)),
                         join(_mm512_loadu_ps(p + 2), _mm512_loadu_ps(p + 3))));
     };
@@ -615,8 +616,10 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
     // What the steps after the loop take from the one before: vector t - 1 and m_2 of t - 2, for
     // t = vectors - 1 (vectors - 2 is whole, and at least kLag + 1).
     x_prev = _mm512_loadu_ps(row + (vectors - 2) * V::width);
-    x_back2 = _mm512_loadu_ps(row + (vectors - 3) * V::width);
-    x_back3 = _mm512_loadu_ps(row + (vectors - 4) * V::width);
+    if constexpr (kWhole) {
+      x_back2 = _mm512_loadu_ps(row + (vectors - 3) * V::width);
+      x_back3 = _mm512_loadu_ps(row + (vectors - 4) * V::width);
+    }
     {
       const float* p = row + (vectors - 3) * V::width;
       m2_prev = join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1));
