@@ -431,18 +431,40 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
-// On AVX-512, rows of 256 or more without indices stream through registers for 16 <= r <= 63
+// On AVX-512, rows of 113 or more without indices stream through registers for 16 <= r <= 63
 // (dilate_rows_streaming: windows of 33 to 63 taps double to 32, of 65 to 127 to 64). Rows of
-// 256 + 44 (a last vector of 12), 1029 (of 5) and 256 (whole vectors); radii on both sides of
-// 16, 31/32 and 63; 20 rows, where the column pass is van Herk and the row maxima are padded.
+// 256 + 44 (a last vector of 12), 1029 (of 5), 256 and 128 (whole vectors), 113 (the narrowest,
+// eight vectors, the last of 1) and 200 (of 8); radii on both sides of 16, 31/32 and 63; 20
+// rows, where the column pass is van Herk and the row maxima are padded.
 TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
-  const Dims planes[] = {{2, 1, 4, 300}, {1, 1, 3, 1029}, {1, 1, 5, 256}, {1, 1, 20, 300}};
+  const Dims planes[] = {{2, 1, 4, 300}, {1, 1, 3, 1029}, {1, 1, 5, 256}, {1, 1, 20, 300},
+                         {1, 1, 4, 113}, {1, 1, 3, 128},  {1, 1, 6, 200}};
   for (const Dims& d : planes) {
     for (const Kind kind :
          {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::neg_inf, Kind::mostly_zero}) {
       ExpectBitwiseAtRadii(
           d, kind, static_cast<uint32_t>(d.height * 6151 + d.width + static_cast<int>(kind)),
           {15, 16, 17, 24, 31, 32, 33, 40, 47, 48, 62, 63, 64, 127, 128});
+    }
+  }
+}
+
+// The streamed row pass runs the rows of a plane as one stream, each row after ceil(r / 16)
+// vectors of -inf, and makes a row's last outputs while the next row's first vectors come in.
+// Small values with one spike, at the first column of row 1 or at its last: a window that reached
+// from row 0's end into row 1, or from row 1's end into row 2, would carry the spike to columns
+// where no window of its own row holds it (the plane's windows span every row, so any column
+// that one row's row maxima wrongly hold shows in the output). Rows of 256 (no lanes of -inf
+// after the last vector), 113, 257 and 300, in both modes of the pass.
+TEST(DilateStreaming, RowsStayApartInTheStream) {
+  const Dims planes[] = {
+      {1, 1, 6, 256}, {1, 1, 4, 113}, {1, 1, 5, 257}, {1, 1, 4, 300}, {1, 1, 3, 87382}};
+  for (const Dims& d : planes) {
+    for (const bool at_start : {true, false}) {
+      std::vector<float> a = MakeData(d, Kind::random, static_cast<uint32_t>(d.width));
+      a[static_cast<size_t>(d.width + (at_start ? 0 : d.width - 1))] = 10.0f;
+      ExpectBitwiseOnData(d, a, at_start ? "spike at row 1's start" : "spike at row 1's end", 0,
+                          {16, 17, 31, 32, 33, 47, 48, 49, 63});
     }
   }
 }

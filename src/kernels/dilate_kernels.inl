@@ -476,9 +476,10 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
 // vectors before it: m_2 of t - 1, m_4 of t - 2, m_8 of t - 3, m_16 of t - 4 (in-vector shifts),
 // then m_32 of t - 5 = m_16 of t - 5 (+) m_16 of t - 4, and m_64 of t - 7 = m_32 of t - 7 (+)
 // m_32 of t - 5 (whole vectors). Output vector k, once the m_P it takes are made, is
-// m_P[j - r] (+) m_P[j + r - P + 1] from the last few m_P vectors. Every running value starts as
-// -inf, which is what each of them holds before the row (their ranges end before column 0 at t =
-// 0).
+// m_P[j - r] (+) m_P[j + r - P + 1] from the last few m_P vectors. The plane's rows are one
+// stream, each after ceil(r / 16) vectors of -inf (below). Every running value starts as -inf,
+// which is what each of them holds before the first row (their ranges end before column 0 at
+// t = 0).
 template <int64_t kRadius>
 void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, int64_t t_stride,
                            bool m4_from_loads) noexcept {
@@ -509,7 +510,7 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
   const int64_t vectors = (w + V::width - 1) / V::width;
   const int64_t tail = w - (vectors - 1) * V::width;
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
-  static_assert(kStreamingMinWidth > (kLag + 1) * V::width, "a row outlasts the first steps");
+  static_assert(kStreamingMinWidth > kLag * V::width, "a row outlasts the first steps");
   const F minus_inf = _mm512_set1_ps(kMinusInf);
   auto join = join_in_order;
   // Lanes from `back` vectors and `lanes` lanes before vector k's (ring[kRing - 1] is that of
@@ -523,114 +524,141 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
       return lanes_ahead<V::width - kLanes>(ring[kRing - 2 - kBack], ring[kRing - 1 - kBack]);
     }
   };
+  // One stream through the plane: each row comes after kGap vectors of -inf (r lanes or more, so
+  // that no window reaches from one row into the next), and its last outputs are made while the
+  // next row's first vectors come in, instead of a drain and a ramp-up of kLag steps per row (at
+  // r = 32, 256 wide, 18 steps a row instead of 21).
+  constexpr int64_t kGap = (kRadius + V::width - 1) / V::width;
+  static_assert(kGap < kLag, "the row before's outputs are made during the next row's steps");
+  F x_prev = minus_inf, m2_prev = minus_inf, m4_prev = minus_inf, m8_prev = minus_inf;
+  // Whole: vectors t - 2 and t - 3 of the stream before step t, and t - 3 for its output.
+  F x_back2 = minus_inf, x_back3 = minus_inf, x_right = minus_inf;
+  F m16_prev = minus_inf, m32[2] = {minus_inf, minus_inf};  // m_32 of t - 6, t - 7
+  F ring[kRing];
+  for (int64_t r = 0; r < kRing; ++r)
+    ring[r] = minus_inf;
+  // The steps from m_4 of vector t - 2 on: m_8 of t - 3 .. m_P of t - kDepth, into the ring.
+  auto step_from_m4 = [&](F m4) LOL_INLINE_LAMBDA {
+    const F m8 = join(m4_prev, lanes_ahead<4>(m4_prev, m4));   // t - 3
+    const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));  // t - 4
+    const F m32_now = join(m16_prev, m16);                     // t - 5
+    m4_prev = m4, m8_prev = m8, m16_prev = m16;
+    F made;  // m_P of vector t - kDepth (whole: m_R of t - 3 - R / 16)
+    if constexpr (kWhole && kRangeVectors == 1) {
+      made = m16;
+    } else if constexpr (kPower == 32 || kWhole) {
+      made = m32_now;
+    } else {
+      made = join(m32[1], m32_now);  // m_32 of t - 7 and of t - 5
+      m32[1] = m32[0];
+      m32[0] = m32_now;
+    }
+    for (int64_t r = 0; r + 1 < kRing; ++r)
+      ring[r] = ring[r + 1];
+    ring[kRing - 1] = made;
+  };
+  // Step t takes vector t of the stream in (x) and m_2 of t - 1 from x and the vector before.
+  auto step = [&](F x) LOL_INLINE_LAMBDA {
+    const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));     // vector t - 1
+    const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));  // t - 2
+    if constexpr (kWhole) x_right = x_back3, x_back3 = x_back2, x_back2 = x_prev;
+    x_prev = x, m2_prev = m2;
+    step_from_m4(m4);
+  };
+  // The same step where vector t - 1 of the row is whole and vector t has its first lane: m_2 of
+  // t - 1 from two loads of the row, one float apart, instead of an in-vector shift, which shares
+  // the vector pipes with the max (7 max and 3 shifts a step at r = 32, against 8 and 2 with m_4
+  // from four loads, and 7 and 4 with shifts alone). x_prev is not kept up to date by it. Only on
+  // planes whose rows come from L2 or nearer (m4_from_loads): beyond, where each load waits for
+  // memory, the shifts are faster (stop 44, with m_4 from four loads: lol_dilate at 1024 x 1024,
+  // r = 16 and 32, 0.73-0.81x with the shifts; at 256 x 256 1.02-1.05x).
+  auto step_in_row = [&](const float* row, int64_t t) LOL_INLINE_LAMBDA {
+    const float* p = row + (t - 1) * V::width;
+    const F x_t1 = _mm512_loadu_ps(p);
+    const F m2 = join(x_t1, _mm512_loadu_ps(p + 1));          // vector t - 1
+    const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));  // t - 2
+    if constexpr (kWhole) x_right = x_back3, x_back3 = x_back2, x_back2 = x_t1;
+    m2_prev = m2;
+    step_from_m4(m4);
+  };
+  // Output vector k of the row at out, made kLag steps after vector k came in.
+  auto output = [&](float* out, int64_t k, __mmask16 lanes) LOL_INLINE_LAMBDA {
+    if constexpr (kWhole) {
+      F window = ring[0];
+      for (int64_t range = kRangeVectors; range < kRing; range += kRangeVectors)
+        window = join(window, ring[range]);
+      store_lanes(out + k * V::width, lanes, join(window, x_right));
+      return;
+    }
+    const F left = before(ring, std::integral_constant<int64_t, kLeftVectors>{},
+                          std::integral_constant<int64_t, kLeftLanes>{});
+    const F right = before(ring, std::integral_constant<int64_t, kRightVectors>{},
+                           std::integral_constant<int64_t, kRightLanes>{});
+    store_lanes(out + k * V::width, lanes, join(left, right));
+  };
+  // Step u of a row's block (kGap vectors of -inf, then the row's), u < kLag, makes output vector
+  // vectors - kLag + u of the row before.
+  float* previous_out = nullptr;
+  auto previous = [&](int64_t u) LOL_INLINE_LAMBDA {
+    if (previous_out) {
+      output(previous_out, vectors - kLag + u,
+             u == kLag - 1 ? tail_lanes : static_cast<__mmask16>(0xffff));
+    }
+  };
+  // The row's vectors in: the first kLag steps (unrolled whole: each makes one of the row
+  // before's outputs or none), then the loop, whose steps each make one of this row's outputs,
+  // then the last vector (-inf beyond the row).
+  auto row_steps = [&](const float* row, float* out, auto from_loads) LOL_INLINE_LAMBDA {
+    constexpr bool kFromLoads = decltype(from_loads)::value;
+    auto in = [&](int64_t k) LOL_INLINE_LAMBDA {  // 0 < k < vectors - 1
+      if constexpr (kFromLoads) {
+        step_in_row(row, k);
+      } else {
+        step(_mm512_loadu_ps(row + k * V::width));
+      }
+    };
+    step(_mm512_loadu_ps(row));
+    previous(kGap);
+#pragma GCC unroll 8
+    for (int64_t k = 1; k < kLag; ++k) {
+      in(k);
+      if (kGap + k < kLag) previous(kGap + k);
+    }
+    int64_t k = kLag;
+#pragma GCC unroll 4
+    for (; k + 1 < vectors; ++k) {
+      in(k);
+      output(out, k - kLag, 0xffff);
+    }
+    const F last = load_lanes(minus_inf, tail_lanes, row + k * V::width);
+    if constexpr (kFromLoads) {
+      step_in_row(row, k);  // m_2 of vector k - 1: lane 0 of vector k is in the row
+      x_prev = last;
+    } else {
+      step(last);
+    }
+    output(out, k - kLag, 0xffff);
+  };
   for (int64_t i = 0; i < h; ++i) {
     const float* row = a + i * w;
     float* out = t_out + i * t_stride;
-    F x_prev = minus_inf, m2_prev = minus_inf, m4_prev = minus_inf, m8_prev = minus_inf;
-    // Whole: vectors t - 2 and t - 3 of the row before step t, and t - 3 for its output.
-    F x_back2 = minus_inf, x_back3 = minus_inf, x_right = minus_inf;
-    F m16_prev = minus_inf, m32[2] = {minus_inf, minus_inf};  // m_32 of t - 6, t - 7
-    F ring[kRing];
-    for (int64_t r = 0; r < kRing; ++r)
-      ring[r] = minus_inf;
-    // Vector t in (x; -inf beyond the row), m_P of t - kDepth into the ring.
-    // The steps from m_4 of vector t - 2 on: m_8 of t - 3 .. m_P of t - kDepth, into the ring.
-    auto step_from_m4 = [&](F m4) LOL_INLINE_LAMBDA {
-      const F m8 = join(m4_prev, lanes_ahead<4>(m4_prev, m4));   // t - 3
-      const F m16 = join(m8_prev, lanes_ahead<8>(m8_prev, m8));  // t - 4
-      const F m32_now = join(m16_prev, m16);                     // t - 5
-      m4_prev = m4, m8_prev = m8, m16_prev = m16;
-      F made;  // m_P of vector t - kDepth (whole: m_R of t - 3 - R / 16)
-      if constexpr (kWhole && kRangeVectors == 1) {
-        made = m16;
-      } else if constexpr (kPower == 32 || kWhole) {
-        made = m32_now;
-      } else {
-        made = join(m32[1], m32_now);  // m_32 of t - 7 and of t - 5
-        m32[1] = m32[0];
-        m32[0] = m32_now;
-      }
-      for (int64_t r = 0; r + 1 < kRing; ++r)
-        ring[r] = ring[r + 1];
-      ring[kRing - 1] = made;
-    };
-    auto step = [&](F x) LOL_INLINE_LAMBDA {
-      const F m2 = join(x_prev, lanes_ahead<1>(x_prev, x));     // vector t - 1
-      const F m4 = join(m2_prev, lanes_ahead<2>(m2_prev, m2));  // t - 2
-      if constexpr (kWhole) x_right = x_back3, x_back3 = x_back2, x_back2 = x_prev;
-      x_prev = x, m2_prev = m2;
-      step_from_m4(m4);
-    };
-    // The same step inside the row, where vector t - 1 is whole: m_4 of t - 2 straight from four
-    // loads of the row (one float apart) instead of two levels of in-vector shifts, which share
-    // the vector pipes with the max. x_prev and m2_prev are not kept up to date by it. Only on
-    // planes whose rows come from L2 or nearer (m4_from_loads): beyond, where each load waits
-    // for memory, the shifts are faster (stop 44: lol_dilate at 1024 x 1024, r = 16 and 32,
-    // 0.73-0.81x with the shifts; at 256 x 256 1.02-1.05x).
-    auto step_in_row = [&](int64_t t) LOL_INLINE_LAMBDA {
-      const float* p = row + (t - 2) * V::width;
-      const F x_t2 = _mm512_loadu_ps(p);
-      if constexpr (kWhole) x_right = x_back3, x_back3 = x_t2;  // nor x_back2
-      step_from_m4(join(join(x_t2, _mm512_loadu_ps(p + 1)),
-                        join(_mm512_loadu_ps(p + 2), _mm512_loadu_ps(p + 3))));
-    };
-    auto output = [&](int64_t k, __mmask16 lanes) LOL_INLINE_LAMBDA {
-      if constexpr (kWhole) {
-        F window = ring[0];
-        for (int64_t range = kRangeVectors; range < kRing; range += kRangeVectors)
-          window = join(window, ring[range]);
-        store_lanes(out + k * V::width, lanes, join(window, x_right));
-        return;
-      }
-      const F left = before(ring, std::integral_constant<int64_t, kLeftVectors>{},
-                            std::integral_constant<int64_t, kLeftLanes>{});
-      const F right = before(ring, std::integral_constant<int64_t, kRightVectors>{},
-                             std::integral_constant<int64_t, kRightLanes>{});
-      store_lanes(out + k * V::width, lanes, join(left, right));
-    };
-    // Whole vectors in and out, unrolled so that the running values' moves from one step to the
-    // next become renamings; the first kLag steps and the last kLag + 1 (the row's last vector,
-    // then -inf) unrolled whole, with nothing to decide per step (at 256 x 256 those were a third
-    // of the steps, in a loop with a masked load and a branch each: lol_dilate took 0.84-0.88x
-    // from r = 16 to 48 without that loop).
 #pragma GCC unroll 8
-    for (int64_t t = 0; t < kLag; ++t)
-      step(_mm512_loadu_ps(row + t * V::width));
-    int64_t k = 0;
-    auto inside = [&](auto from_loads) LOL_INLINE_LAMBDA {
-#pragma GCC unroll 4
-      for (; k + kLag + 1 < vectors; ++k) {
-        if constexpr (decltype(from_loads)::value) {
-          step_in_row(k + kLag);
-        } else {
-          step(_mm512_loadu_ps(row + (k + kLag) * V::width));
-        }
-        output(k, 0xffff);
-      }
-    };
-    if (m4_from_loads) {
-      inside(std::true_type{});
-    } else {
-      inside(std::false_type{});
-    }
-    // What the steps after the loop take from the one before: vector t - 1 and m_2 of t - 2, for
-    // t = vectors - 1 (vectors - 2 is whole, and at least kLag + 1).
-    x_prev = _mm512_loadu_ps(row + (vectors - 2) * V::width);
-    if constexpr (kWhole) {
-      x_back2 = _mm512_loadu_ps(row + (vectors - 3) * V::width);
-      x_back3 = _mm512_loadu_ps(row + (vectors - 4) * V::width);
-    }
-    {
-      const float* p = row + (vectors - 3) * V::width;
-      m2_prev = join(_mm512_loadu_ps(p), _mm512_loadu_ps(p + 1));
-    }
-    step(load_lanes(minus_inf, tail_lanes, row + (vectors - 1) * V::width));
-    output(k++, 0xffff);
-#pragma GCC unroll 8
-    for (int64_t q = 1; q <= kLag; ++q, ++k) {
+    for (int64_t u = 0; u < kGap; ++u) {
       step(minus_inf);
-      output(k, q == kLag ? tail_lanes : static_cast<__mmask16>(0xffff));
+      previous(u);
     }
+    if (m4_from_loads) {
+      row_steps(row, out, std::true_type{});
+    } else {
+      row_steps(row, out, std::false_type{});
+    }
+    previous_out = out;
+  }
+  // After the last row, kLag steps of -inf make its last outputs.
+#pragma GCC unroll 8
+  for (int64_t u = 0; u < kLag; ++u) {
+    step(minus_inf);
+    previous(u);
   }
 }
 
