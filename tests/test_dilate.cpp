@@ -431,14 +431,17 @@ TEST(DilateRolling, LargePlanesMatchBruteForceBitwise) {
   }
 }
 
-// On AVX-512, rows of 113 or more without indices stream through registers for 16 <= r <= 63
-// (dilate_rows_streaming: windows of 33 to 63 taps double to 32, of 65 to 127 to 64). Rows of
-// 256 + 44 (a last vector of 12), 1029 (of 5), 256 and 128 (whole vectors), 113 (the narrowest,
-// eight vectors, the last of 1) and 200 (of 8); radii on both sides of 16, 31/32 and 63; 20
-// rows, where the column pass is van Herk and the row maxima are padded.
+// On AVX-512, rows without indices stream through registers for 16 <= r <= 63
+// (dilate_rows_streaming: windows of 33 to 63 taps double to 32, of 65 to 127 to 64) when they
+// have more vectors than the pass's lag in steps: 5 vectors at r = 16, 6 at r = 17 .. 32, 7 at
+// r = 33 .. 48, 8 beyond. Rows of 256 + 44 (a last vector of 12), 1029 (of 5), 256 and 128 (whole
+// vectors), 200 (of 8), 65, 81, 97 and 113 (the narrowest at each lag, a last vector of 1) and 84
+// (Atari's frames, of 4); radii on both sides of 16, 31/32 and 63; 20 rows, where the column pass
+// is van Herk and the row maxima are padded.
 TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
   const Dims planes[] = {{2, 1, 4, 300}, {1, 1, 3, 1029}, {1, 1, 5, 256}, {1, 1, 20, 300},
-                         {1, 1, 4, 113}, {1, 1, 3, 128},  {1, 1, 6, 200}};
+                         {1, 1, 4, 113}, {1, 1, 3, 128},  {1, 1, 6, 200}, {1, 1, 5, 65},
+                         {1, 1, 4, 81},  {1, 1, 6, 84},   {1, 1, 3, 97}};
   for (const Dims& d : planes) {
     for (const Kind kind :
          {Kind::random, Kind::small_ints, Kind::signed_zero, Kind::neg_inf, Kind::mostly_zero}) {
@@ -455,10 +458,10 @@ TEST(DilateStreaming, WideRowsMatchBruteForceBitwise) {
 // from row 0's end into row 1, or from row 1's end into row 2, would carry the spike to columns
 // where no window of its own row holds it (the plane's windows span every row, so any column
 // that one row's row maxima wrongly hold shows in the output). Rows of 256 (no lanes of -inf
-// after the last vector), 113, 257 and 300, in both modes of the pass.
+// after the last vector), 65, 84, 113, 257 and 300, in both modes of the pass.
 TEST(DilateStreaming, RowsStayApartInTheStream) {
-  const Dims planes[] = {
-      {1, 1, 6, 256}, {1, 1, 4, 113}, {1, 1, 5, 257}, {1, 1, 4, 300}, {1, 1, 3, 87382}};
+  const Dims planes[] = {{1, 1, 6, 256}, {1, 1, 5, 65},  {1, 1, 5, 84},   {1, 1, 4, 113},
+                         {1, 1, 5, 257}, {1, 1, 4, 300}, {1, 1, 3, 87382}};
   for (const Dims& d : planes) {
     for (const bool at_start : {true, false}) {
       std::vector<float> a = MakeData(d, Kind::random, static_cast<uint32_t>(d.width));

@@ -480,6 +480,13 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
 // stream, each after ceil(r / 16) vectors of -inf (below). Every running value starts as -inf,
 // which is what each of them holds before the first row (their ranges end before column 0 at
 // t = 0).
+// dilate_rows_streaming's kLag for a radius (below): a row streams when it has more vectors.
+constexpr int64_t streaming_lag(int64_t r) noexcept {
+  const int64_t power = 2 * r + 1 >= 64 ? 64 : 32;
+  if (r % V::width == 0) return r / V::width + 3;
+  return (power == 64 ? 7 : 5) - (power - 1 - r) / V::width;
+}
+
 template <int64_t kRadius>
 void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, int64_t t_stride,
                            bool m4_from_loads) noexcept {
@@ -504,13 +511,13 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
   // so a row takes one step fewer). Whole: m_R of k + q - R / 16, made at step k + q + 3, and
   // vector k + q of the row, three steps old by then.
   constexpr int64_t kLag = kWhole ? kLeftVectors + 3 : kDepth - kRightVectors;
+  static_assert(kLag == streaming_lag(kRadius), "the callers' width rule");
   // Whole: m_R of k - q .. k + q - R / 16.
   constexpr int64_t kRing =
       kWhole ? 2 * kLeftVectors - kRangeVectors + 1 : kLeftVectors + 2 - kRightVectors;
   const int64_t vectors = (w + V::width - 1) / V::width;
   const int64_t tail = w - (vectors - 1) * V::width;
   const __mmask16 tail_lanes = static_cast<__mmask16>((1u << tail) - 1u);
-  static_assert(kStreamingMinWidth > kLag * V::width, "a row outlasts the first steps");
   const F minus_inf = _mm512_set1_ps(kMinusInf);
   auto join = join_in_order;
   // Lanes from `back` vectors and `lanes` lanes before vector k's (ring[kRing - 1] is that of
@@ -1318,7 +1325,7 @@ inline void dilate_plane(const float* a, int64_t h, int64_t w, int64_t radius, f
 #ifdef LOL_TARGET_AVX512
   } else if (rh <= kInRegistersMaxRadius && (!want_index || w < kFloatIndexLimit)) {
     dilate_rows_in_registers_at(rh, a, h, w, t, t_stride, argcol);
-  } else if (!want_index && rh <= kStreamingMaxRadius && w >= kStreamingMinWidth) {
+  } else if (!want_index && rh <= kStreamingMaxRadius && w > streaming_lag(rh) * V::width) {
     dilate_rows_streaming_at(rh, a, h, w, t, t_stride, h * w < kStreamingShiftsMinPixels);
   } else if (!want_index && rh >= 2 * V::width && w > 3 * V::width && w <= 4 * V::width) {
     // Rows of four vectors at r >= 32: every window reaches an end of its row (lol_dilate of a
