@@ -470,6 +470,17 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
   }
 }
 
+// How many steps after vector k of a row comes in dilate_rows_streaming makes output k (its kLag,
+// below): with P the largest power of two up to 2r + 1, m_P of vector t - 5 (P = 32) or t - 7
+// (P = 64) is made at step t, and output k needs it up to vector k - (P - 1 - r) / 16; for r a
+// multiple of 16, m_R of vector k + r / 16 - R / 16, made at step k + r / 16 + 3. A row streams
+// when it has more vectors than that.
+constexpr int64_t streaming_lag(int64_t r) noexcept {
+  const int64_t power = 2 * r + 1 >= 64 ? 64 : 32;
+  if (r % V::width == 0) return r / V::width + 3;
+  return (power == 64 ? 7 : 5) - (power - 1 - r) / V::width;
+}
+
 // The row pass in registers without indices for kInRegistersMaxRadius < r <= kStreamingMaxRadius
 // (windows of 33 to 127 taps): the same doubling, streamed along the row a vector at a time.
 // Iteration t loads vector t (-inf beyond the row) and takes each doubling a step further on the
@@ -480,13 +491,6 @@ void dilate_rows_in_registers(const float* a, int64_t h, int64_t w, float* t, in
 // stream, each after ceil(r / 16) vectors of -inf (below). Every running value starts as -inf,
 // which is what each of them holds before the first row (their ranges end before column 0 at
 // t = 0).
-// dilate_rows_streaming's kLag for a radius (below): a row streams when it has more vectors.
-constexpr int64_t streaming_lag(int64_t r) noexcept {
-  const int64_t power = 2 * r + 1 >= 64 ? 64 : 32;
-  if (r % V::width == 0) return r / V::width + 3;
-  return (power == 64 ? 7 : 5) - (power - 1 - r) / V::width;
-}
-
 template <int64_t kRadius>
 void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, int64_t t_stride,
                            bool m4_from_loads) noexcept {
@@ -510,8 +514,8 @@ void dilate_rows_streaming(const float* a, int64_t h, int64_t w, float* t_out, i
   // k + kLag, as soon as the last of those is (r = 32 .. 47: a step sooner than m_P of k itself,
   // so a row takes one step fewer). Whole: m_R of k + q - R / 16, made at step k + q + 3, and
   // vector k + q of the row, three steps old by then.
-  constexpr int64_t kLag = kWhole ? kLeftVectors + 3 : kDepth - kRightVectors;
-  static_assert(kLag == streaming_lag(kRadius), "the callers' width rule");
+  constexpr int64_t kLag = streaming_lag(kRadius);
+  static_assert(kLag == (kWhole ? kLeftVectors + 3 : kDepth - kRightVectors), "as above");
   // Whole: m_R of k - q .. k + q - R / 16.
   constexpr int64_t kRing =
       kWhole ? 2 * kLeftVectors - kRangeVectors + 1 : kLeftVectors + 2 - kRightVectors;
