@@ -75,12 +75,13 @@ inline constexpr int64_t kInRegistersMaxRadius = 15;
 // rows share one stream (stop 46), rows narrower than 256 stream too: against van Herk on the
 // transposed plane, lol_dilate of one plane took 0.72-0.80x at 128 x 128 and 0.61-0.70x at
 // 200 x 200 (r = 16 to 63), 0.80-0.86x at 84 x 84 and 0.73-0.83x at 96 x 96 (r = 16 to 32),
-// 0.71x at 65 x 65 (r = 16) (dlmopen pairs, medians of 201, the new build second). On the Zen 5
-// machine, against van Herk (lol_dilate of one plane, dlmopen pairs, both orders): 0.76-0.78x at
-// 256 x 256 and 0.63-0.67x at 1024 x 1024 at r = 16, 0.89-0.94x and 0.73-0.78x at r = 32,
-// 0.90-0.95x at r = 48 and 63 at 256 x 256; at 128 x 128 0.94x at r = 16 and 1.11x at r = 32, and
-// at 64 x 64 1.0-1.2x from r = 16 (the row's 4 vectors take 11 steps). With each row's first and
-// last steps unrolled since, another 0.79-0.88x at 256 x 256 from r = 16 to 48.
+// 0.71x at 65 x 65 (r = 16) (dlmopen pairs, medians of 201, the new build second). When the pass
+// came in, each row on its own, on the Zen 5 machine, against van Herk (lol_dilate of one plane,
+// dlmopen pairs, both orders): 0.76-0.78x at 256 x 256 and 0.63-0.67x at 1024 x 1024 at r = 16,
+// 0.89-0.94x and 0.73-0.78x at r = 32, 0.90-0.95x at r = 48 and 63 at 256 x 256; at 128 x 128
+// 0.94x at r = 16 and 1.11x at r = 32, and at 64 x 64 1.0-1.2x from r = 16 (the row's 4 vectors
+// took 11 steps). With each row's first and last steps unrolled later, another 0.79-0.88x at
+// 256 x 256 from r = 16 to 48.
 inline constexpr int64_t kStreamingMaxRadius = 63;
 // On planes of at least this many pixels (1 MB, this machine's L2) the streamed row pass makes
 // its windows of 4 from in-vector shifts instead of four loads of the row, one float apart: its
